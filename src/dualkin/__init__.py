@@ -1,0 +1,44 @@
+"""dualkin: robot kinematics in the dual algebra of higher-order fractional Cayley transforms.
+
+The core (``dualkin.algebra``, ``dualkin.quaternion``, ``dualkin.cayley``,
+``dualkin.kinematics``) needs numpy only: ``import dualkin`` never imports Pinocchio or
+meshcat. Pinocchio lives in :mod:`dualkin.bridge` and :mod:`dualkin.robots`, meshcat in
+:mod:`dualkin.viz`.
+
+Conventions: quaternions (w, x, y, z), Hamilton, active; a pose (R, p) is the unit dual
+quaternion r + ε½pr and the orthogonal dual tensor (I + εp̃)Q; a twist is the dual
+vector ω + εv (angular + ε·linear). See README.md and docs/conventions.md.
+"""
+
+from .algebra import DualNumber, DualTensor, DualVector, functions
+from .quaternion import (
+    DualQuaternion,
+    dual_quaternion_from_dual_tensor,
+    dual_quaternion_from_matrix,
+    dual_tensor_from_dual_quaternion,
+    dual_tensor_from_matrix,
+    euler_vector_from_dual_tensor,
+    matrix_from_dual_quaternion,
+    matrix_from_dual_tensor,
+    natural_invariants,
+    sclerp,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "DualNumber",
+    "DualVector",
+    "DualTensor",
+    "DualQuaternion",
+    "functions",
+    "dual_quaternion_from_dual_tensor",
+    "dual_quaternion_from_matrix",
+    "dual_tensor_from_dual_quaternion",
+    "dual_tensor_from_matrix",
+    "euler_vector_from_dual_tensor",
+    "matrix_from_dual_quaternion",
+    "matrix_from_dual_tensor",
+    "natural_invariants",
+    "sclerp",
+]
