@@ -150,6 +150,8 @@ def natural_invariants_from_euler_vector(alpha: DualVector) -> tuple[DualNumber,
     u = np.where(rot[..., None], u_rot, np.where(trans[..., None], u_trans, ez))
     d = np.einsum("...i,...i->...", a0, u)
     u0 = np.where(rot[..., None], (a0 - d[..., None] * u) / safe_t, 0.0)
+    # a principal log can exceed π by an ulp at half-turns: snap those to π exactly
+    theta = np.where((theta > np.pi) & (theta <= np.pi * (1 + 1e-14)), np.pi, theta)
     return DualNumber._new(theta, d), DualVector._new(u, u0)
 
 

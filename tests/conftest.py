@@ -1,0 +1,28 @@
+"""Shared fixtures and hypothesis profiles."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, settings
+
+settings.register_profile(
+    "ci", max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.register_profile("dev", max_examples=25, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+#: the batch shapes every generic test runs over (DESIGN.md)
+BATCH_SHAPES = [(), (1,), (3, 1, 2)]
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20261214)
+
+
+@pytest.fixture(params=BATCH_SHAPES, ids=lambda s: f"batch{s}")
+def batch_shape(request):
+    return request.param
