@@ -26,3 +26,17 @@ def rng():
 @pytest.fixture(params=BATCH_SHAPES, ids=lambda s: f"batch{s}")
 def batch_shape(request):
     return request.param
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """With DUALKIN_REQUIRE_BROWSER=1 (set by .ci/run) a skipped browser test is a failure."""
+    outcome = yield
+    report = outcome.get_result()
+    if (
+        os.environ.get("DUALKIN_REQUIRE_BROWSER") == "1"
+        and report.skipped
+        and item.get_closest_marker("browser") is not None
+    ):
+        report.outcome = "failed"
+        report.longrepr = f"browser test skipped but DUALKIN_REQUIRE_BROWSER=1: {report.longrepr}"
