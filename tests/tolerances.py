@@ -13,3 +13,15 @@ PINOCCHIO = 1e-12
 FINITE_DIFFERENCE = 1e-8
 #: group laws over long products / hypothesis inputs of moderate size
 GROUP_LAW = 1e-11
+
+# --- tangent operators, twists and integrators (issue 4) ---------------------------------
+#: dcay·dcay⁻¹ = I, dexp·dexp⁻¹ = I, transposes and inverses of closed forms
+TANGENT_IDENTITY = 1e-12
+#: an integrator's constraint (unit dual quaternion / orthogonal dual tensor) over a long run
+INTEGRATION_CONSTRAINT = 1e-12
+#: final poses of one time-varying twist integrated in every form, against each other
+INTEGRATION_CROSS_FORM = 1e-9
+#: final pose against an exact solution / Pinocchio's placement
+INTEGRATION_FINAL_POSE = 1e-8
+#: measured convergence order of RK4 must lie within 4 ± this
+RK4_ORDER_SLACK = 0.2
