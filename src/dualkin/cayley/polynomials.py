@@ -21,7 +21,7 @@ from ..algebra import DualNumber
 from ..algebra.functions import sqrt
 from ..algebra.number import as_dual_number
 
-__all__ = ["check_order", "pq", "pq_normalized", "binomial_coefficients"]
+__all__ = ["check_order", "pq", "pq_normalized", "pq_normalized_power", "binomial_coefficients"]
 
 
 def check_order(n, name: str = "n") -> int:
@@ -63,3 +63,29 @@ def pq_normalized(Y, n: int) -> tuple[DualNumber, DualNumber]:
     for _ in range(n - 1):
         p, q = (p - Y * q) * inv_root, (p + q) * inv_root
     return p, q
+
+
+def pq_normalized_power(Y, n: int) -> tuple[DualNumber, DualNumber]:
+    """(p_n/N^{n/2}, q_n/N^{n/2}) by binary powering: O(log n) products, bounded for any n.
+
+    (p̃, |v| q̃) is the unit complex number ((1 + i|v|)/√N)ⁿ, so pairs multiply like complex
+    numbers written in Y = |v|²: (p_a, q_a)·(p_b, q_b) = (p_a p_b − Y q_a q_b, p_a q_b + q_a p_b)
+    (the doubling case is p_{2n} = p_n² − Y q_n², q_{2n} = 2 p_n q_n, MATH.md §1.5). Rounding
+    grows like log₂ n instead of n, and nothing overflows (n = 1000, |v| = 10³ is fine).
+    """
+    n = check_order(n)
+    Y = as_dual_number(Y, "Y")
+    inv_root = 1.0 / sqrt(1.0 + Y)
+    base_p, base_q = inv_root, inv_root
+    p = q = None
+    k = n
+    while True:
+        if k & 1:
+            if p is None:
+                p, q = base_p, base_q
+            else:
+                p, q = p * base_p - Y * (q * base_q), p * base_q + q * base_p
+        k >>= 1
+        if not k:
+            return p, q
+        base_p, base_q = base_p * base_p - Y * (base_q * base_q), 2.0 * (base_p * base_q)

@@ -1,0 +1,475 @@
+"""The higher-order fractional Cayley transforms cay_{n/2} and their n inverse branches.
+
+Paper §5–§7 and §9 (MATH.md §1.4–§1.5):
+
+* ``cayley(v, n)`` = cay_{n/2}(**v**) = (1 + **v**)^{n/2}(1 − **v**)^{−n/2}
+  = [p_n(Y) + q_n(Y) **v**]/N^{n/2} (Eq. 46, 50–52), Y = **v**·**v**, N = 1 + Y; the sign is
+  always + with principal powers (MATH.md §4.2). n = 1 is cay_{1/2} (Eq. 42), n = 2 the
+  dual-quaternion Cayley map cay (Eq. 34).
+* ``cayley_tensor(v, n)`` = Δ(cay_{n/2}(**v**)) = I + [2p_nq_n ṽ + 2q_n² ṽ²]/Nⁿ (Eq. 57); n = 1
+  is the first-order tensor Cayley map (I + ṽ)(I − ṽ)⁻¹ (Eq. 27, 31).
+* ``cayley_inverse(q, n, branch)``: **v**_k = tan((**α** + 2kπ)/2n) **u**, k = 0 … n − 1
+  (Eq. 47, 49), from a unit dual quaternion or an orthogonal dual tensor.
+
+Everything is evaluated on the dual number Y (forward) or on the scalar part w and the dual
+vector **q** of the pose (inverse), never through |**v**| as an intermediate that needs
+Re **v** ≠ 0, so pure translations (Re **v** = 0) are exact.
+
+**Branch labels are pose-level.** Eq. (47) inverts through q̂², which is the same for q̂ and
+−q̂, so the branches belong to the pose, not to the sign of the quaternion: the pose is
+written q̂ = ±(cos θ + **u** sin θ) with θ = **α**/2 and Re θ ∈ [0, π/2] (rotation angle
+α ∈ [0, π]), and branch k is
+
+    **v**_k = tan((θ + kπ)/n) **u**,   k = 0 … n − 1.
+
+The principal branch k = 0 has ‖Re **v**₀‖ = tan(α/2n) ≤ tan(π/2n): for n ≥ 2 it is finite for
+every pose (for n = 1 it is the Gibbs vector, infinite at half-turns). In coordinate space the
+n branch domains are the n shells  jπ/2n ≤ arctan‖Re **v**‖ ≤ (j + 1)π/2n, j = 0 … n − 1
+(:func:`branch_of`): shell 2k is branch k and shell 2m + 1 is branch n − 1 − m. Labels switch
+on the shell boundaries, i.e. at α = π (where the axis ±**u** is ambiguous) and at α = 0.
+
+**Singular set of the chart v ↦ pose** (φ = arctan‖Re **v**‖): φ = π/2 (**v** infinite, the
+rotation angle nπ) and φ = mπ/n, m ≥ 1 (rotation angle 2mπ, where q_n(Y) = 0 and dcay_n is
+singular). The second kind is what the shadow branches k ≥ 1 meet at α = 0: as a pose tends
+to a pure translation with a lateral offset, the dual part of every shadow grows like 1/α,
+and at α = 0 exactly the shadows are continuous families (MATH.md §4.2, :func:`cayley_inverse`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..algebra import DualNumber, DualTensor, DualVector
+from ..algebra import functions as F
+from ..quaternion import DualQuaternion, check_unit, dual_quaternion_from_dual_tensor
+from ._series import tan_over_sin
+from .polynomials import check_order, pq_normalized_power
+
+__all__ = [
+    "cayley",
+    "cayley_tensor",
+    "cayley_half",
+    "cayley_tensor_first_order",
+    "cayley_inverse",
+    "cayley_branches",
+    "cayley_margin",
+    "cayley_branch_margins",
+    "cayley_best_branch",
+    "branch_of",
+    "shadow",
+    "check_branch",
+    "pose_quaternion",
+    "SingularBranchError",
+]
+
+
+class SingularBranchError(ValueError):
+    """A requested inverse branch has no finite coordinates at the given pose."""
+
+
+# --- input handling ---------------------------------------------------------------------------
+def _require_vector(v, name: str = "v") -> DualVector:
+    if not isinstance(v, DualVector):
+        raise TypeError(f"{name} must be a DualVector (real and dual arrays (*batch, 3)), got"
+                        f" {type(v).__name__}")
+    return v
+
+
+def pose_quaternion(pose, name: str = "q") -> DualQuaternion:
+    """The canonical unit dual quaternion (Re w ≥ 0) of a pose given as q̂ or **R**.
+
+    ``pose`` is a unit :class:`DualQuaternion` (checked: ``ValueError`` for a non-unit one) or
+    an orthogonal :class:`DualTensor` (checked). ±q̂ give the same result.
+    """
+    if isinstance(pose, DualTensor):
+        return dual_quaternion_from_dual_tensor(pose, check=True)
+    if isinstance(pose, DualQuaternion):
+        check_unit(pose, name)
+        return pose.canonical()
+    raise TypeError(
+        f"{name} must be a unit DualQuaternion or an orthogonal DualTensor, got"
+        f" {type(pose).__name__}"
+    )
+
+
+def check_branch(branch, n: int, batch_shape=()) -> np.ndarray | str:
+    """Validate ``branch``: an int in 0 … n − 1, an int array broadcasting to the batch, or "auto".
+
+    Returns "auto" or an int array broadcast to ``batch_shape``.
+    """
+    if isinstance(branch, str):
+        if branch != "auto":
+            raise ValueError(f"branch must be an integer in 0 … {n - 1} or 'auto', got {branch!r}")
+        return "auto"
+    if isinstance(branch, (bool, np.bool_)):
+        raise TypeError(f"branch must be an integer in 0 … {n - 1} or 'auto', got {branch!r}")
+    arr = np.asarray(branch)
+    if arr.dtype.kind not in "iu":
+        if arr.dtype.kind == "f" and np.all(arr == np.round(arr)) and arr.ndim == 0:
+            raise TypeError(f"branch must be an integer, got the float {branch!r}")
+        raise TypeError(f"branch must be an integer in 0 … {n - 1} or 'auto', got {branch!r}")
+    if np.any((arr < 0) | (arr >= n)):
+        bad = arr if arr.ndim == 0 else arr[(arr < 0) | (arr >= n)][0]
+        raise ValueError(
+            f"branch must be in 0 … {n - 1} for the order-{n} Cayley map (it has {n} branch"
+            f"{'es' if n > 1 else ''}), got {int(bad)}"
+        )
+    try:
+        return np.broadcast_to(arr.astype(np.int64), tuple(batch_shape))
+    except ValueError:
+        raise ValueError(
+            f"branch array of shape {arr.shape} does not broadcast to the batch shape"
+            f" {tuple(batch_shape)}"
+        ) from None
+
+
+# --- forward maps -----------------------------------------------------------------------------
+def cayley(v: DualVector, n: int) -> DualQuaternion:
+    """cay_{n/2}(**v**) = [p_n(Y) + q_n(Y) **v**]/N^{n/2}, the unit dual quaternion (Eq. 46/50).
+
+    Args:
+        v: dual vectors, real and dual parts ``(*batch, 3)``.
+        n: order, an integer ≥ 1.
+
+    Returns:
+        ``DualQuaternion`` of batch shape ``batch``, components (w, x, y, z). Evaluated with the
+        normalised pair (p_n, q_n)/N^{n/2} by binary powering (polynomials in Y = **v**·**v**,
+        no |**v**|), so it is exact at Re **v** = 0, bounded for any n and |**v**|
+        (n = 100, |**v**| = 10³: no overflow), and = 1 + n**v** + O(v²) as **v** → 0.
+    """
+    n = check_order(n)
+    v = _require_vector(v)
+    p, q = pq_normalized_power(v.squared_norm(), n)
+    return DualQuaternion.from_parts(p, v * q)
+
+
+def cayley_tensor(v: DualVector, n: int) -> DualTensor:
+    """cay_n(ṽ) = Δ(cay_{n/2}(**v**)) = I + [2p_nq_n ṽ + 2q_n² ṽ²]/Nⁿ (Eq. 57), ``(*batch, 3, 3)``.
+
+    Same evaluation as :func:`cayley` (normalised p, q on Y = **v**·**v**).
+    """
+    n = check_order(n)
+    v = _require_vector(v)
+    p, q = pq_normalized_power(v.squared_norm(), n)
+    V = ~v
+    return DualTensor.identity(v.batch_shape) + V * (2.0 * p * q) + (V @ V) * (2.0 * q * q)
+
+
+def cayley_half(v: DualVector) -> DualQuaternion:
+    """cay_{1/2}(**v**) = (1 + **v**)^{1/2}(1 − **v**)^{−1/2} = (1 + **v**)/√N (Eq. 42–43, sign +).
+
+    Its inverse is the Rodrigues (Gibbs) dual vector **b** = **q**/q = tan(**α**/2)**u** (Eq. 44):
+    ``cayley_inverse(q, 1)``.
+    """
+    v = _require_vector(v)
+    inv_root = 1.0 / F.sqrt(1.0 + v.squared_norm())
+    return DualQuaternion.from_parts(inv_root, v * inv_root)
+
+
+def cayley_tensor_first_order(v: DualVector) -> DualTensor:
+    """The first-order tensor Cayley map (I + ṽ)(I − ṽ)⁻¹ = I + 2(ṽ + ṽ²)/N (Eq. 27, 30–31).
+
+    The N-form needs no |**v**|; its image is every pose except the half-turns (Theorem 8 is
+    not onto, MATH.md §4.2). Equal to ``cayley_tensor(v, 1)``.
+    """
+    v = _require_vector(v)
+    V = ~v
+    return DualTensor.identity(v.batch_shape) + (V + V @ V) * (2.0 / (1.0 + v.squared_norm()))
+
+
+# --- the pose's half-angle data ---------------------------------------------------------------
+_EZ = np.array([0.0, 0.0, 1.0])
+
+
+def _magnitude_unit(a: DualVector) -> tuple[DualNumber, DualVector]:
+    """(|**a**|, **u**) with **a** = |**a**| **u**, defined for every **a** (Eq. 4–6).
+
+    Re **a** ≠ 0: |**a**| = ‖a‖ + ε a·a⁰/‖a‖ and **u** = â + ε (a⁰ − â(â·a⁰))/‖a‖. Re **a** = 0:
+    the paper's convention |**a**| = ε‖a⁰‖ and **u** = a⁰/‖a⁰‖ with dual part 0 (of the family
+    a⁰/‖a⁰‖ + ε w × a⁰/‖a⁰‖, the member of smallest norm); **a** = 0: |**a**| = 0, **u** = e_z.
+    """
+    ar, ad = a.real, a.dual
+    nr = np.linalg.norm(ar, axis=-1)
+    nd = np.linalg.norm(ad, axis=-1)
+    trans = nr == 0
+    ident = trans & (nd == 0)
+    safe_nr = np.where(trans, 1.0, nr)
+    safe_nd = np.where(ident, 1.0, nd)
+    u_hat = ar / safe_nr[..., None]
+    dot = np.einsum("...i,...i->...", u_hat, ad)
+    mag = DualNumber._new(nr, np.where(trans, nd, dot))
+    u_r = np.where(
+        trans[..., None], np.where(ident[..., None], _EZ, ad / safe_nd[..., None]), u_hat
+    )
+    u_d = np.where(trans[..., None], 0.0, (ad - u_hat * dot[..., None]) / safe_nr[..., None])
+    return mag, DualVector._new(u_r, u_d)
+
+
+def _half_angle(qc: DualQuaternion):
+    """(w, **q**, θ, δ, **u**) for a canonical q̂ = cos θ + **u** sin θ, Re θ ∈ [0, π/2].
+
+    θ = atan2(|**q**|, w) and δ = π/2 − θ = atan2(w, |**q**|) are both computed directly, so each
+    keeps full relative precision where it is small. |**q**| and **u** = **q**/|**q**| follow
+    :func:`_magnitude_unit` (pure translations: **u** = q⁰/‖q⁰‖; identity: **u** = e_z).
+    """
+    w = qc.scalar
+    qv = qc.vector
+    mag, u = _magnitude_unit(qv)
+    theta = F.arctan2(mag, w)
+    delta = F.arctan2(w, mag)
+    return w, qv, theta, delta, u
+
+
+def _offset(theta: DualNumber, delta: DualNumber, n: int, k: np.ndarray) -> DualNumber:
+    """o_k = β_k − π/2 with β_k = (θ + kπ)/n, written through θ (n even) or δ (n odd).
+
+    The branch that is singular (β_k = π/2) has o_k = θ/n (n even, k = n/2, at α = 0) or
+    o_k = −δ/n (n odd, k = (n − 1)/2, at α = π); both are then computed to full relative
+    precision, so coordinates of size 1e9 near a singular angle are still exact.
+    """
+    if n % 2 == 0:
+        j = k - n // 2
+        return (theta + np.pi * j) * (1.0 / n)
+    j = k - (n - 1) // 2
+    return (np.pi * j - delta) * (1.0 / n)
+
+
+def _branch_coordinates(qc: DualQuaternion, n: int, k: np.ndarray):
+    """(**v**, singular) for branch k (int array of batch shape) of the canonical q̂."""
+    w, qv, theta, delta, u = _half_angle(qc)
+    principal = k == 0
+    singular = np.zeros(qc.batch_shape, dtype=bool)
+    # principal branch as a dual function of the scalar part times **q** (no 1/|q|)
+    if n == 1:
+        zero = w.real == 0
+        singular = singular | (principal & zero)
+        w_safe = DualNumber._new(np.where(zero, 1.0, w.real), w.dual)
+        v0 = qv / w_safe
+    elif n == 2:
+        v0 = qv / (1.0 + w)
+    else:
+        v0 = qv * tan_over_sin(n)(theta * theta)
+    if np.all(principal):
+        return v0, singular
+    # shadows: tan β_k = −cot(o_k)
+    o = _offset(theta, delta, n, k)
+    s = np.sin(o.real)
+    zero = (s == 0) & ~principal
+    singular = singular | zero
+    s_safe = np.where(zero, 1.0, s)
+    t = DualNumber._new(-np.cos(o.real) / s_safe, o.dual / (s_safe * s_safe))
+    vk = u * t
+    pick = principal[..., None]
+    return DualVector._new(np.where(pick, v0.real, vk.real), np.where(pick, v0.dual, vk.dual)), (
+        singular
+    )
+
+
+# --- branch geometry ----------------------------------------------------------------------------
+def _margin_from_phi(phi: np.ndarray, n: int) -> np.ndarray:
+    """2n · distance of φ = arctan‖Re v‖ ∈ [0, π/2] from {π/2} ∪ {mπ/n : m ≥ 1}."""
+    step = np.pi / n
+    m = np.maximum(np.rint(phi / step), 1.0)
+    d = np.minimum(np.abs(phi - m * step), np.pi / 2 - phi)
+    return np.maximum(2.0 * n * d, 0.0)
+
+
+def cayley_margin(v: DualVector, n: int) -> np.ndarray:
+    """Distance of Cayley-n coordinates from the chart's singular set, in pose-angle radians.
+
+    With φ = arctan‖Re **v**‖ ∈ [0, π/2), the chart **v** ↦ pose is singular at φ = π/2 (**v**
+    infinite: rotation angle nπ) and at φ = mπ/n, m ≥ 1 (rotation angle 2mπ: q_n(Y) = 0,
+    dcay_n singular; shadows of α = 0). The margin is 2n·dist(φ, singular set): the rotation
+    angle the pose can still turn about its axis, in either direction, before the chart
+    degenerates. On the principal branch it is π − α for n = 1 and 2π − α for n ≥ 2 (the
+    exponential chart's value too), so margins are comparable across n, branches and
+    members. Batch-shaped; 0 exactly on the singular set.
+    """
+    n = check_order(n)
+    v = _require_vector(v)
+    phi = np.arctan(np.linalg.norm(v.real, axis=-1))
+    return _margin_from_phi(phi, n)
+
+
+def _pose_phi(theta_real: np.ndarray, n: int, k) -> np.ndarray:
+    """φ = arctan‖Re v_k‖ ∈ [0, π/2] of branch k from the canonical half-angle θ ∈ [0, π/2]."""
+    beta = np.mod((theta_real + np.pi * np.asarray(k)) / n, np.pi)
+    return np.where(beta > np.pi / 2, np.pi - beta, beta)
+
+
+def cayley_branch_margins(q, n: int) -> np.ndarray:
+    """:func:`cayley_margin` of every branch of the pose, shape ``(*batch, n)`` (no coordinates
+    are formed, so singular branches simply get margin 0)."""
+    n = check_order(n)
+    qc = pose_quaternion(q)
+    theta = np.arctan2(np.linalg.norm(qc.real[..., 1:], axis=-1), qc.real[..., 0])
+    k = np.arange(n)
+    return _margin_from_phi(_pose_phi(theta[..., None], n, k), n)
+
+
+def cayley_best_branch(q, n: int) -> np.ndarray:
+    """The branch with the largest margin (= the smallest ‖Re **v**‖), int array of batch shape.
+
+    With pose-level labels this is branch 0 for every pose (its margin 2π − α ≥ π beats every
+    shadow's ≤ π); ties (α = π, where branch 0 and branch n − 1 have equal ‖Re **v**‖) go to 0.
+    """
+    return np.argmax(cayley_branch_margins(q, n), axis=-1).astype(np.int64)
+
+
+def branch_of(v: DualVector, n: int) -> np.ndarray:
+    """The branch k whose domain holds **v**: cayley_inverse(cayley(v, n), n, k) = **v**.
+
+    With φ = arctan‖Re **v**‖ and shell j = ⌊2nφ/π⌋ (0 … n − 1): j = 2k → branch k,
+    j = 2m + 1 → branch n − 1 − m. On a shell boundary (α = 0 or π) both neighbours are
+    valid (the coordinates are the same, only the label differs); the outer shell's is returned.
+    """
+    n = check_order(n)
+    v = _require_vector(v)
+    phi = np.arctan(np.linalg.norm(v.real, axis=-1))
+    j = np.minimum(np.floor(2.0 * n * phi / np.pi).astype(np.int64), n - 1)
+    return np.where(j % 2 == 0, j // 2, n - 1 - (j - 1) // 2)
+
+
+# --- inverse ----------------------------------------------------------------------------------------
+def _format_index(mask: np.ndarray) -> str:
+    if mask.ndim == 0:
+        return ""
+    return f" at batch index {tuple(int(i) for i in np.argwhere(mask)[0])}"
+
+
+def cayley_inverse(q, n: int, branch=0) -> DualVector:
+    """The Cayley-n coordinates **v**_k = tan((**α** + 2kπ)/2n) **u** of a pose (Eq. 47, 49).
+
+    Args:
+        q: the pose, a unit :class:`DualQuaternion` (±q̂ give the same result) or an orthogonal
+            :class:`DualTensor`; batch shape ``batch``.
+        n: order, an integer ≥ 1.
+        branch: ``k`` in 0 … n − 1 (pose-level labels, see the module docstring), an int
+            array broadcasting to the batch, or ``"auto"``: per pose the branch of largest
+            :func:`cayley_margin` (smallest ‖Re **v**‖; branch 0, since with pose-level labels
+            the principal branch is the best one for every pose), so that for n ≥ 2 every
+            pose gets finite coordinates with ‖Re **v**‖ ≤ tan(π/2n).
+
+    Returns:
+        ``DualVector`` of batch shape ``batch``, with cayley(v, n) = ±q̂.
+
+    Evaluation (no natural invariants, no cot(α/2)): principal branch **v**₀ = h(θ²) **q** with
+    h = 1/w (n = 1, Gibbs vector **q**/q, Eq. 44), 1/(1 + w) (n = 2, the modified Rodrigues
+    vector **q**/(1 + q), Eq. 39) and tan(θ/n)/sin θ (n ≥ 3, an even function of the dual
+    half-angle θ, its series near 0), so pure translations give exactly **v**₀ = ε p/(2n).
+    Shadows k ≥ 1: tan((θ + kπ)/n) **u** with the tangent written as −cot of the offset from
+    the nearest pole, computed from whichever of θ and π/2 − θ is small.
+
+    Pure translations (Re α = 0) and the identity: for k ≥ 1 the coordinates of Eq. (49) are a
+    continuous family (the moment u⁰ ⊥ u does not enter the pose, and at the identity nor does
+    u; MATH.md §4.2). The member returned is the one of smallest norm, u⁰ = 0:
+    **v**_k = tan(kπ/n) u + ε (d/2n) sec²(kπ/n) u with u = p/‖p‖, d = ‖p‖ — and u = e_z at the
+    identity (**v**_k = tan(kπ/n) e_z). Every member maps back to the same pose. As the
+    rotation angle α → 0 with a lateral offset, the shadow's dual part grows like
+    tan(kπ/n)‖p_⊥‖/α: those poses sit on the chart's singular set (:func:`cayley_margin` = 0).
+
+    Raises:
+        TypeError, ValueError: bad ``q``, ``n`` or ``branch`` (a non-unit q̂, n < 1, a branch
+            outside 0 … n − 1).
+        SingularBranchError: (a ``ValueError``) the requested branch has no finite coordinates
+            at some pose — n = 1 at a half-turn, branch n/2 (n even) at α = 0, branch
+            (n − 1)/2 (n odd) at α = π, or a shadow overflowing at α ≈ 0 — naming a branch
+            that works.
+    """
+    n = check_order(n)
+    qc = pose_quaternion(q)
+    b = check_branch(branch, n, qc.batch_shape)
+    if isinstance(b, str):
+        b = cayley_best_branch(qc, n)
+    v, singular = _branch_coordinates(qc, n, b)
+    bad = singular | ~v.is_finite()
+    if np.any(bad):
+        _raise_singular(qc, n, b, bad)
+    return v
+
+
+def _raise_singular(qc: DualQuaternion, n: int, k: np.ndarray, bad: np.ndarray):
+    idx = tuple(np.argwhere(bad)[0]) if bad.ndim else ()
+    kk = int(k[idx])
+    w = float(qc.real[idx + (0,)])
+    alpha = 2.0 * float(np.arctan2(np.linalg.norm(qc.real[idx + (slice(1, None),)]), w))
+    where = _format_index(bad)
+    if n == 1:
+        raise SingularBranchError(
+            f"cayley_inverse: the order-1 Cayley map (Gibbs vector tan(α/2)u) has no finite"
+            f" coordinates for a half-turn (rotation angle {alpha:.17g}){where}; use n ≥ 2,"
+            f" e.g. cayley_inverse(q, 2), whose principal branch is finite for every pose"
+        )
+    margins = cayley_branch_margins(qc[idx] if idx else qc, n)
+    best = int(np.argmax(margins))
+    raise SingularBranchError(
+        f"cayley_inverse: branch {kk} of the order-{n} Cayley map is singular at this pose"
+        f" (rotation angle {alpha:.17g}){where}: its coordinates are not finite there; branch"
+        f" {best} works (or pass branch='auto')"
+    )
+
+
+def cayley_branches(q, n: int) -> DualVector:
+    """All n branches at once, batch shape ``(*batch, n)`` (last axis k = 0 … n − 1).
+
+    Raises :class:`SingularBranchError` if any branch is singular at some pose; use
+    :func:`cayley_inverse` with ``branch="auto"`` for a branch that always exists.
+    """
+    n = check_order(n)
+    qc = pose_quaternion(q)
+    k = np.arange(n)
+    qb = DualQuaternion._new(
+        np.broadcast_to(qc.real[..., None, :], qc.batch_shape + (n, 4)),
+        np.broadcast_to(qc.dual[..., None, :], qc.batch_shape + (n, 4)),
+    )
+    kb = np.broadcast_to(k, qb.batch_shape)
+    v, singular = _branch_coordinates(qb, n, kb)
+    bad = singular | ~v.is_finite()
+    if np.any(bad):
+        _raise_singular(qb, n, kb, bad)
+    return v
+
+
+# --- the shadow relation ----------------------------------------------------------------------------
+def shadow(v: DualVector, n: int, m: int = 1) -> DualVector:
+    """The shadow S_m(**v**) = tan(arctan|**v**| + mπ/n) **v**/|**v**| of Cayley-n coordinates.
+
+    S_m(**v**) are coordinates of the same pose for every integer m (the paper's relation
+    |v_k| = (|v₀| + tan(kπ/n))/(1 − |v₀| tan(kπ/n)), §7), S_0 = S_n = id and S_a∘S_b = S_{a+b};
+    S_1 … S_{n−1} run through the other n − 1 branches. With c = tan(mπ/n):
+    S_m(**v**) = (|**v**| + c)/(1 − c|**v**|) · **v**/|**v**| in dual arithmetic; at Re **v** = 0
+    the direction is **u** = v⁰/‖v⁰‖ (u⁰ = 0, the family member of :func:`cayley_inverse`) and
+    at **v** = 0 it is e_z.
+
+    Raises:
+        SingularBranchError: where the shadow is infinite (c|Re **v**| = 1, or m ≡ n/2 at Re **v** = 0).
+    """
+    n = check_order(n)
+    v = _require_vector(v)
+    if isinstance(m, (bool, np.bool_)) or not isinstance(m, (int, np.integer)):
+        raise TypeError(f"m must be an integer, got {m!r}")
+    m = int(m) % n
+    if m == 0:
+        return v
+    mag, u = _magnitude_unit(v)
+    nr = mag.real
+    half = 2 * m == n
+    if half:  # c = ∞: S = −1/|v| · u = −cot(arctan|v|) u
+        zero = nr == 0
+        if np.any(zero):
+            raise SingularBranchError(
+                f"shadow: S_{m} of order {n} maps Re v = 0 to infinity{_format_index(zero)}")
+        t = -1.0 / mag
+    else:
+        c = np.tan(np.pi * m / n)
+        den = 1.0 - c * mag
+        zero = den.real == 0
+        if np.any(zero):
+            raise SingularBranchError(
+                f"shadow: S_{m} of order {n} is infinite at |Re v| = cot({m}π/{n})"
+                f"{_format_index(zero)}")
+        t = (mag + c) / den
+    out = u * t
+    if not np.all(out.is_finite()):
+        raise SingularBranchError(f"shadow: S_{m} of order {n} overflows for this v")
+    return out
