@@ -10,7 +10,10 @@ quaternion r + ε½pr and the orthogonal dual tensor (I + εp̃)Q; a twist is th
 vector ω + εv (angular + ε·linear). See README.md and docs/conventions.md.
 """
 
+from . import cayley  # callable package: dk.cayley(v, n) = cay_{n/2}(v), Eq. 46/50
 from .algebra import DualNumber, DualTensor, DualVector, functions
+from .cayley import Cayley, Euler, Parameterization, cayley_inverse, cayley_tensor
+from .kinematics import dcay, dcay_inv, dexp, dexp_inv  # Eq. 82/84/88/89, spatial convention
 from .quaternion import (
     DualQuaternion,
     dual_quaternion_from_dual_tensor,
@@ -27,6 +30,16 @@ from .quaternion import (
 __version__ = "0.1.0"
 
 __all__ = [
+    "cayley",
+    "cayley_tensor",
+    "cayley_inverse",
+    "Parameterization",
+    "Cayley",
+    "Euler",
+    "dcay",
+    "dcay_inv",
+    "dexp",
+    "dexp_inv",
     "DualNumber",
     "DualVector",
     "DualTensor",
