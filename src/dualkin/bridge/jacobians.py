@@ -62,6 +62,14 @@ def _node_world_screws(res: KinematicsResult) -> dict:
     return res._cached("node_world_screws", compute)
 
 
+def _joint_world_columns(res: KinematicsResult, joint: int) -> np.ndarray:
+    """World Jacobian rows ``(6, nv, n)`` of joint ``joint`` (cached: frames share them)."""
+    return res._cached(
+        ("joint_world_columns", joint),
+        lambda: _world_columns(res, res.model.support_nodes[joint]),
+    )
+
+
 def _world_columns(res: KinematicsResult, support=None, extended: bool = False) -> np.ndarray:
     """World Jacobian rows ``(6, ncols, n)`` (ω; v) summed over the nodes in ``support``."""
     dm = res.model
@@ -132,7 +140,7 @@ def joint_jacobian(res: KinematicsResult, joint, reference="local", form: str = 
     dm = res.model
     j = dm.joint_id(joint)
     ref = reference_name(reference)
-    Jw = _world_columns(res, dm.support_nodes[j])
+    Jw = _joint_world_columns(res, j)
     dq = res._node_dq[dm.joint_node[j]]
     return _finish(_express(Jw, dq, ref), res, form)
 
@@ -142,8 +150,7 @@ def frame_jacobian(res: KinematicsResult, frame, reference="local", form: str = 
     dm = res.model
     f = dm.frame_id(frame)
     ref = reference_name(reference)
-    j = int(dm.frames_parent_joint[f])
-    Jw = _world_columns(res, dm.support_nodes[j])
+    Jw = _joint_world_columns(res, int(dm.frames_parent_joint[f]))
     dq = res._frame_rows()[f]
     return _finish(_express(Jw, dq, ref), res, form)
 

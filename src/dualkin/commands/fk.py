@@ -1,0 +1,258 @@
+"""``dualkin fk``: one frame's placement in every dual form, checked against Pinocchio."""
+
+from __future__ import annotations
+
+import argparse
+import warnings
+
+NAME = "fk"
+ORDER = 10
+HELP = "forward kinematics of one frame in dual form, with the difference to Pinocchio"
+DESCRIPTION = """\
+Forward kinematics of one frame of a robot, printed as a unit dual quaternion, an
+orthogonal dual tensor, a screw (Mozzi–Chasles axis, angle, pitch distance) and Cayley-n
+coordinates on every branch, each with its difference to Pinocchio's data.oMf.
+
+examples:
+  dualkin fk                         # panda, its end effector, reference configuration
+  dualkin fk ur5 --q random --seed 3
+  dualkin fk panda --frame panda_link4 --q 0 0.3 0 -2 0 2 0.8 0.02 0.02 --n 4
+  dualkin fk solo12 --q random --v random   # also the frame's twists and Cayley rates
+"""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "robot", nargs="?", default="panda", help="robot name or URDF/MJCF path (default: panda)"
+    )
+    p.add_argument(
+        "--q",
+        nargs="+",
+        metavar="Q",
+        help="configuration: nq numbers (Pinocchio layout), 'neutral' or 'random'"
+        " (default: the robot's first reference configuration, else neutral)",
+    )
+    p.add_argument(
+        "--v", nargs="+", metavar="V", help="velocity: nv numbers or 'random' (optional)"
+    )
+    p.add_argument("--frame", help="frame name or index (default: the robot's end effector)")
+    p.add_argument("--n", type=int, default=3, help="order of the Cayley coordinates (default 3)")
+    p.add_argument("--seed", type=int, default=0, help="seed for --q/--v random (default 0)")
+    p.add_argument("--mimic", action="store_true", help="build URDF <mimic> tags as mimic joints")
+    p.add_argument("--precision", type=int, default=6, help="digits printed (default 6)")
+
+
+def _vector(values, size: int, what: str, size_name: str, robot: str, random, neutral=None):
+    import numpy as np
+
+    from ..cli import UsageError
+
+    if values is None:
+        return None
+    if len(values) == 1 and values[0] == "random":
+        return random()
+    if len(values) == 1 and values[0] == "neutral" and neutral is not None:
+        return neutral()
+    items = []
+    for v in values:
+        items += [s for s in v.replace(",", " ").split() if s]
+    try:
+        arr = np.array([float(s) for s in items])
+    except ValueError:
+        raise UsageError(
+            f"--{what} takes {size} numbers ({size_name} = {size} for robot '{robot}'),"
+            f" 'random'{' or neutral' if neutral else ''}; got {' '.join(values)!r}"
+        ) from None
+    if arr.size != size:
+        raise UsageError(
+            f"--{what} needs {size} numbers ({size_name} = {size} for robot '{robot}'),"
+            f" got {arr.size}"
+        )
+    return arr
+
+
+def run(args) -> int:
+    import numpy as np
+    import pinocchio as pin
+
+    import dualkin as dk
+
+    from ..bridge.model import DualModel
+    from ..cayley import cayley_inverse, cayley_margin
+    from ..cli import UsageError
+    from ..robots import load, random_configurations, random_velocities
+
+    if args.n < 1:
+        raise UsageError(f"--n must be an integer ≥ 1, got {args.n}")
+    try:
+        robot = load(args.robot, mimic=args.mimic, geometry=False)
+    except (ValueError, FileNotFoundError, RuntimeError) as exc:
+        raise UsageError(str(exc)) from None
+    model = robot.model
+    dm = DualModel(model, robot.name)
+    frame = args.frame if args.frame is not None else robot.end_effector
+    if isinstance(frame, str) and frame.isdigit():
+        frame = int(frame)
+    try:
+        fid = dm.frame_id(frame)
+    except (KeyError, IndexError) as exc:
+        raise UsageError(str(exc).strip("\"'")) from None
+
+    qsource = "command line"
+    q = _vector(
+        args.q,
+        dm.nq,
+        "q",
+        "nq",
+        dm.name,
+        lambda: random_configurations(model, 1, rng=args.seed)[0],
+        lambda: np.array(pin.neutral(model)),
+    )
+    if args.q is not None and args.q[0] in ("random", "neutral") and len(args.q) == 1:
+        qsource = args.q[0] + (f" (seed {args.seed})" if args.q[0] == "random" else "")
+    if q is None:
+        refs = list(model.referenceConfigurations)
+        if refs:
+            key = refs[0].key()
+            q, qsource = np.array(refs[0].data()), f"reference configuration '{key}'"
+        else:
+            q, qsource = np.array(pin.neutral(model)), "neutral"
+    v = _vector(
+        args.v, dm.nv, "v", "nv", dm.name, lambda: random_velocities(model, 1, rng=args.seed + 1)[0]
+    )
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            qn = dm.check_configuration(q)
+            res = dm.forward_kinematics(qn, v)
+        except (ValueError, TypeError) as exc:
+            raise UsageError(str(exc)) from None
+    prec = args.precision
+
+    def num(x):
+        if abs(x) < 0.5 * 10.0**-prec:
+            return f"{0.0: .{prec}f}"
+        if abs(x) >= 1e6:
+            return f"{x: .{min(prec, 4)}e}"
+        return f"{x: .{prec}f}"
+
+    fmt = {"float_kind": num}
+
+    def arr(a, indent=0):
+        s = np.array2string(np.asarray(a), separator=", ", formatter=fmt, max_line_width=100)
+        return s.replace("\n", "\n" + " " * indent)
+
+    # Pinocchio reference on the same (normalised) configuration
+    data = model.createData()
+    if v is not None:
+        pin.forwardKinematics(model, data, qn, v)
+    else:
+        pin.forwardKinematics(model, data, qn)
+    pin.updateFramePlacements(model, data)
+    M = data.oMf[fid]
+
+    pose = res.frame_placement(fid)
+    fr = model.frames[fid]
+    j = int(fr.parentJoint)
+    out = []
+    out.append(
+        f"dualkin fk — robot '{dm.name}' (nq = {dm.nq}, nv = {dm.nv}, {dm.njoints - 1} joints),"
+        f" frame {fid} '{fr.name}' on joint {j} '{dm.joint_names[j]}'"
+    )
+    out.append(f"q = {arr(q, 4)}   ({qsource})")
+    for w in caught:
+        out.append(f"warning: {w.message}")
+    out.append("")
+    out.append("Pinocchio data.oMf")
+    out.append(f"  rotation    {arr(M.rotation, 14)}")
+    out.append(f"  translation {arr(M.translation, 14)}")
+    out.append("")
+    out.append("Unit dual quaternion  q̂ = r + ε s,  s = ½ p r,  components (w, x, y, z)")
+    out.append(f"  r = {arr(pose.real, 6)}")
+    out.append(f"  s = {arr(pose.dual, 6)}")
+    out.append("")
+    T = pose.tensor()
+    out.append("Orthogonal dual tensor  R = Q + ε Q⁰ = (I + ε p̃) Q   (Theorem 2; Δ(q̂), Eq. 24)")
+    out.append(f"  Q  = {arr(T.real, 7)}")
+    out.append(f"  Q⁰ = {arr(T.dual, 7)}")
+    out.append("")
+    angle, axis = pose.natural_invariants()
+    alpha, d = float(angle.real), float(angle.dual)
+    u, u0 = axis.real, axis.dual
+    out.append(
+        "Screw (Mozzi–Chasles): rotation α about the line u + ε u⁰ and translation d along it"
+    )
+    out.append(f"  axis direction   u     = {arr(u, 26)}")
+    out.append(f"  axis moment      u⁰    = {arr(u0, 26)}")
+    out.append(f"  foot point       u × u⁰ = {arr(np.cross(u, u0), 26)}")
+    out.append(f"  angle            α     = {alpha:.{prec}f} rad ({np.degrees(alpha):.3f}°)")
+    out.append(f"  pitch distance   d     = {d:.{prec}f} m")
+    out.append("")
+    n = args.n
+    auto = int(np.asarray(_auto_branch(pose, n)))
+    out.append(
+        f"Cayley-{n} coordinates  v_k = tan((α + 2kπ)/{2 * n}) u  (dual angle and axis),"
+        f" k = 0 … {n - 1}: real part + ε dual part"
+    )
+    cay_err = 0.0
+    H_pin = M.homogeneous
+    for k in range(n):
+        try:
+            vk = cayley_inverse(pose, n, k)
+        except Exception as exc:  # noqa: BLE001 - a singular branch is reported, not fatal
+            out.append(f"  k = {k}: singular ({type(exc).__name__}: {exc})")
+            continue
+        margin = float(cayley_margin(vk, n))
+        if margin < 1e-6 or not np.all(np.isfinite(vk.real)):
+            out.append(
+                f"  k = {k}: singular here (α + 2kπ = {n}π: the coordinates are at infinity)"
+            )
+            continue
+        H = dk.cayley(vk, n).matrix()
+        e = float(np.max(np.abs(H - H_pin)))
+        cay_err = max(cay_err, e)
+        mark = "   ← branch='auto'" if k == auto else ""
+        out.append(
+            f"  k = {k}: {arr(vk.real, 10)} + ε {arr(vk.dual, 10)}  margin {margin:.3f} rad{mark}"
+        )
+    out.append("")
+    diffs = []
+    diffs.append(("dual quaternion → SE3   vs  data.oMf", np.abs(pose.homogeneous() - H_pin).max()))
+    diffs.append(
+        ("dual tensor (6×6 image) vs  oMf.action", np.abs(T.block_matrix() - M.action).max())
+    )
+    alpha_vec = pose.euler_vector()
+    M_screw = pin.exp6(pin.Motion(np.concatenate([alpha_vec.dual, alpha_vec.real])))
+    diffs.append(
+        ("screw: exp6(α u + ε(d u + α u⁰)) vs oMf", np.abs(M_screw.homogeneous - H_pin).max())
+    )
+    diffs.append((f"Cayley-{n}: cay(v_k), regular branches, vs oMf", cay_err))
+    out.append("Difference to Pinocchio (max abs)")
+    for label, e in diffs:
+        out.append(f"  {label:<46} {e:.1e}")
+    if v is not None:
+        out.append("")
+        out.append(f"v = {arr(v, 4)}")
+        out.append("Frame twist  ω + ε v  (angular + ε linear)  vs  pin.getFrameVelocity")
+        for ref, pref in (
+            ("local", pin.LOCAL),
+            ("world", pin.WORLD),
+            ("local_world_aligned", pin.LOCAL_WORLD_ALIGNED),
+        ):
+            tw = res.frame_twist(fid, ref)
+            e = np.abs(tw.vector6() - pin.getFrameVelocity(model, data, fid, pref).vector).max()
+            out.append(f"  {ref:<20} {arr(tw.real, 10)} + ε {arr(tw.dual, 10)}  diff {e:.1e}")
+        try:
+            coords, rate = res.cayley_rates(n, branch=0, frame=fid)
+            out.append(f"Cayley-{n} rates (branch 0)  v̇ = dcay_{n}⁻¹(v) ω_world")
+            out.append(f"  {arr(rate.real, 2)} + ε {arr(rate.dual, 2)}")
+        except Exception as exc:  # noqa: BLE001
+            out.append(f"Cayley-{n} rates: unavailable ({type(exc).__name__}: {exc})")
+    print("\n".join(out))
+    return 0
+
+
+def _auto_branch(pose, n):
+    from ..cayley import cayley_best_branch
+
+    return cayley_best_branch(pose, n)

@@ -1,0 +1,104 @@
+"""``dualkin validate``: cross-check dual kinematics against Pinocchio, one row per robot."""
+
+from __future__ import annotations
+
+import argparse
+
+NAME = "validate"
+ORDER = 20
+HELP = "cross-check placements, twists and Jacobians against Pinocchio on random configurations"
+DESCRIPTION = """\
+Cross-check the dual kinematics of robots against Pinocchio on random configurations
+(half inside the joint limits, half outside) and velocities: placements of every joint
+and frame (oMi, liMi, oMf), twists (data.v, getVelocity, getFrameVelocity in LOCAL, WORLD,
+LOCAL_WORLD_ALIGNED) and Jacobians (computeJointJacobians, getJointJacobian,
+getFrameJacobian in the three frames). Errors are scale-relative:
+max|ours − Pinocchio| / max(1, max|Pinocchio|) per object, worst over objects and samples.
+Pass: placements ≤ 1e-12, twists and Jacobians ≤ 1e-11. The exit code is 1 if any robot
+fails (or raises), 0 otherwise; robots this Pinocchio cannot load are reported as skipped.
+
+examples:
+  dualkin validate                   # panda
+  dualkin validate ur5 solo12 talos+mimic --samples 200
+  dualkin validate --all --json validate.json
+"""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "robots",
+        nargs="*",
+        metavar="ROBOT",
+        help="robot names or paths; append '+mimic' for the mimic variant (default: panda)",
+    )
+    p.add_argument(
+        "--all",
+        action="store_true",
+        help="every example robot, their mimic variants, the robots/ files and all_joints",
+    )
+    p.add_argument("--samples", type=int, default=100, help="random configurations per robot (100)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (0)")
+    p.add_argument("--json", metavar="FILE", help="also write the reports as JSON")
+    p.add_argument("--no-jacobians", action="store_true", help="skip the Jacobian checks")
+    p.add_argument(
+        "--inside-limits", action="store_true", help="draw every configuration inside the limits"
+    )
+
+
+def run(args) -> int:
+    from ..bridge import validate as V
+    from ..cli import UsageError
+
+    if args.samples < 1:
+        raise UsageError(f"--samples must be ≥ 1, got {args.samples}")
+    if args.all and args.robots:
+        raise UsageError("give robot names or --all, not both")
+    if args.all:
+        targets = V.validation_targets()
+    else:
+        targets = []
+        for name in args.robots or ["panda"]:
+            mimic = name.endswith("+mimic")
+            targets.append((name[: -len("+mimic")] if mimic else name, mimic))
+    _check_names(targets)
+    width = max(12, max(len(n) + (6 if m else 0) for n, m in targets) + 1)
+    print(V.format_header(width), flush=True)
+
+    def progress(rep):
+        print(V.format_row(rep, width), flush=True)
+
+    try:
+        reports = V.validate_many(
+            targets,
+            progress=progress,
+            samples=args.samples,
+            seed=args.seed,
+            outside_limits=not args.inside_limits,
+            jacobians=not args.no_jacobians,
+        )
+    except ValueError as exc:  # unknown robot name (lists close matches)
+        raise UsageError(str(exc)) from None
+    print(V.summary(reports))
+    if args.json:
+        V.write_json(reports, args.json)
+        print(f"wrote {args.json}")
+    return 0 if all(r.passed for r in reports) else 1
+
+
+def _check_names(targets) -> None:
+    """Fail fast (UsageError listing close matches) on an unknown robot name."""
+    import os
+
+    from ..cli import UsageError
+    from ..robots import available, load
+
+    known = set(available())
+    for name, _mimic in targets:
+        if name in known or os.path.exists(name):
+            continue
+        try:
+            load(name, geometry=False)
+        except (ValueError, FileNotFoundError) as exc:
+            raise UsageError(str(exc)) from None
+        except Exception:  # noqa: BLE001 - reported per robot later
+            pass
