@@ -25,3 +25,14 @@ INTEGRATION_CROSS_FORM = 1e-9
 INTEGRATION_FINAL_POSE = 1e-8
 #: measured convergence order of RK4 must lie within 4 ± this
 RK4_ORDER_SLACK = 0.2
+
+# --- Cayley-n, the caym family, composition (issue 3) -----------------------------------------
+#: issue-3 acceptance: max pose error of forward∘inverse (auto / principal; all branches / κ)
+CAYLEY_POSE = 1e-12
+#: issue-3 acceptance: relative coordinate error max|Δv|/max|v| (inverse∘forward, vs truth) / κ
+CAYLEY_COORDINATE = 1e-10
+#: a closed form of the paper (Eq. 92–123, §7) against the general evaluation
+CAYLEY_CLOSED_FORM = 1e-13
+#: members whose chart is itself ill-conditioned somewhere in its domain (sin family near
+#: ‖v‖ → 1: the pose error of forward∘inverse is then ≈ ε·κ with κ = 1/margin)
+CAYLEY_MEMBER_POSE = 1e-11
