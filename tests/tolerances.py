@@ -36,3 +36,13 @@ CAYLEY_CLOSED_FORM = 1e-13
 #: members whose chart is itself ill-conditioned somewhere in its domain (sin family near
 #: ‖v‖ → 1: the pose error of forward∘inverse is then ≈ ε·κ with κ = 1/margin)
 CAYLEY_MEMBER_POSE = 1e-11
+
+# --- robot kinematics: FK, twists, Jacobians, validate (issue 5) ------------------------
+#: placements of joints and frames against Pinocchio (issue 5 acceptance)
+FK_PLACEMENT = 1e-12
+#: twists and Jacobians against Pinocchio (issue 5 acceptance)
+FK_VELOCITY = 1e-11
+#: a batched result against the loop of single configurations (BLAS blocking may differ)
+FK_BATCH = 1e-14
+#: central differences (step 1e-6) of placements / Cayley coordinates vs twists, Jacobians, rates
+FK_FINITE_DIFFERENCE = 1e-7
