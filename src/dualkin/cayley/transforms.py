@@ -41,7 +41,12 @@ import numpy as np
 
 from ..algebra import DualNumber, DualTensor, DualVector
 from ..algebra import functions as F
-from ..quaternion import DualQuaternion, check_unit, dual_quaternion_from_dual_tensor
+from ..quaternion import (
+    DualQuaternion,
+    check_unit,
+    dual_quaternion_from_dual_tensor,
+    dual_tensor_from_dual_quaternion,
+)
 from ._series import tan_over_sin
 from .polynomials import check_order, pq_normalized_power
 
@@ -124,6 +129,16 @@ def check_branch(branch, n: int, batch_shape=()) -> np.ndarray | str:
 
 
 # --- forward maps -----------------------------------------------------------------------------
+def _cayley_polynomial(v: DualVector, n: int) -> DualQuaternion:
+    p, q = pq_normalized_power(v.squared_norm(), n)
+    return DualQuaternion.from_parts(p, v * q)
+
+
+def _select(mask: np.ndarray, a, b):
+    m = mask.reshape(mask.shape + (1,) * len(a.component_shape))
+    return type(a)._new(np.where(m, a.real, b.real), np.where(m, a.dual, b.dual))
+
+
 def cayley(v: DualVector, n: int) -> DualQuaternion:
     """cay_{n/2}(**v**) = [p_n(Y) + q_n(Y) **v**]/N^{n/2}, the unit dual quaternion (Eq. 46/50).
 
@@ -132,27 +147,62 @@ def cayley(v: DualVector, n: int) -> DualQuaternion:
         n: order, an integer ≥ 1.
 
     Returns:
-        ``DualQuaternion`` of batch shape ``batch``, components (w, x, y, z). Evaluated with the
-        normalised pair (p_n, q_n)/N^{n/2} by binary powering (polynomials in Y = **v**·**v**,
-        no |**v**|), so it is exact at Re **v** = 0, bounded for any n and |**v**|
-        (n = 100, |**v**| = 10³: no overflow), and = 1 + n**v** + O(v²) as **v** → 0.
+        ``DualQuaternion`` of batch shape ``batch``, components (w, x, y, z).
+
+    Evaluation: for ‖Re **v**‖ ≤ 1 the normalised pair (p_n, q_n)/N^{n/2} on Y = **v**·**v** by
+    binary powering (polynomials in Y, no |**v**|: exact at Re **v** = 0, = 1 + n**v** + O(v²) as
+    **v** → 0). For ‖Re **v**‖ > 1 the argument is first reduced by the quarter-period identity
+
+        cay_{n/2}(**v**) = cay_{n/2}(−**v**/Y) **u**ⁿ,   **u** = **v**/|**v**|,  **u**² = −1
+
+    (tan(β + π/2) = −cot β), with **u**ⁿ = (−1)^{n/2} for even n and (−1)^{(n−1)/2} **u** for odd
+    n. With (P, Q) the normalised pair at 1/Y this is (−1)^{n/2}[P − (Q/Y) **v**] (n even) and
+    (−1)^{(n−1)/2}[Q/|**v**| + (P/|**v**|) **v**] (n odd): the vector part stays a scalar times **v**,
+    so its direction is exact even where its length nearly vanishes. The result is a unit dual quaternion to rounding for any
+    finite **v**, nothing overflows for any n (n = 1000, |**v**| = 10³ is fine), and near
+    the pole (|**v**| → ∞) its scalar part keeps full relative precision. A final
+    :meth:`~DualQuaternion.normalize` removes the rounding left in |r| = 1, ⟨r, s⟩ = 0 by
+    coordinates with a huge dual part (near a chart singularity), so the output is always a
+    pose.
     """
     n = check_order(n)
     v = _require_vector(v)
-    p, q = pq_normalized_power(v.squared_norm(), n)
-    return DualQuaternion.from_parts(p, v * q)
+    far = np.linalg.norm(v.real, axis=-1) > 1.0
+    if not np.any(far):
+        return _cayley_polynomial(v, n).normalize()
+    v_far = _select(far, v, DualVector._new(np.broadcast_to([2.0, 0.0, 0.0], v.real.shape),
+                                            np.zeros_like(v.dual)))
+    Y = v_far.squared_norm()
+    P, Q = pq_normalized_power(1.0 / Y, n)
+    sign = -1.0 if (n // 2) % 2 else 1.0
+    if n % 2:  # (P + Q v')u with v' = −u/|v|:  Q/|v| + (P/|v|) v
+        inv_mag = 1.0 / _magnitude_unit(v_far)[0]
+        reduced = DualQuaternion.from_parts(Q * inv_mag * sign, v_far * (P * inv_mag * sign))
+    else:  # ±(P + Q v') with v' = −v/Y
+        reduced = DualQuaternion.from_parts(P * sign, v_far * (Q / Y * (-sign)))
+    if not np.all(far):
+        v_near = _select(far, DualVector.zeros(v.batch_shape), v)
+        reduced = _select(far, reduced, _cayley_polynomial(v_near, n))
+    return reduced.normalize()
 
 
 def cayley_tensor(v: DualVector, n: int) -> DualTensor:
     """cay_n(ṽ) = Δ(cay_{n/2}(**v**)) = I + [2p_nq_n ṽ + 2q_n² ṽ²]/Nⁿ (Eq. 57), ``(*batch, 3, 3)``.
 
-    Same evaluation as :func:`cayley` (normalised p, q on Y = **v**·**v**).
+    Eq. (57) with the normalised p, q on Y = **v**·**v** for ‖Re **v**‖ ≤ 1; beyond, Δ of the
+    reduced quaternion of :func:`cayley` (Eq. 24), which avoids the cancellation of Eq. (57)'s
+    terms of size |**v**|.
     """
     n = check_order(n)
     v = _require_vector(v)
-    p, q = pq_normalized_power(v.squared_norm(), n)
-    V = ~v
-    return DualTensor.identity(v.batch_shape) + V * (2.0 * p * q) + (V @ V) * (2.0 * q * q)
+    far = np.linalg.norm(v.real, axis=-1) > 1.0
+    v_near = _select(far, DualVector.zeros(v.batch_shape), v) if np.any(far) else v
+    p, q = pq_normalized_power(v_near.squared_norm(), n)
+    V = ~v_near
+    R = DualTensor.identity(v.batch_shape) + V * (2.0 * p * q) + (V @ V) * (2.0 * q * q)
+    if not np.any(far):
+        return R
+    return _select(far, dual_tensor_from_dual_quaternion(cayley(v, n)), R)
 
 
 def cayley_half(v: DualVector) -> DualQuaternion:
@@ -194,14 +244,16 @@ def _magnitude_unit(a: DualVector) -> tuple[DualNumber, DualVector]:
     trans = nr == 0
     ident = trans & (nd == 0)
     safe_nr = np.where(trans, 1.0, nr)
-    safe_nd = np.where(ident, 1.0, nd)
+    safe_nd = np.where(nd == 0, 1.0, nd)
     u_hat = ar / safe_nr[..., None]
     dot = np.einsum("...i,...i->...", u_hat, ad)
     mag = DualNumber._new(nr, np.where(trans, nd, dot))
     u_r = np.where(
         trans[..., None], np.where(ident[..., None], _EZ, ad / safe_nd[..., None]), u_hat
     )
-    u_d = np.where(trans[..., None], 0.0, (ad - u_hat * dot[..., None]) / safe_nr[..., None])
+    perp = ad - u_hat * dot[..., None]
+    perp = perp - u_hat * np.einsum("...i,...i->...", u_hat, perp)[..., None]  # re-orthogonalise
+    u_d = np.where(trans[..., None], 0.0, perp / safe_nr[..., None])
     return mag, DualVector._new(u_r, u_d)
 
 
@@ -313,7 +365,9 @@ def cayley_best_branch(q, n: int) -> np.ndarray:
     With pose-level labels this is branch 0 for every pose (its margin 2π − α ≥ π beats every
     shadow's ≤ π); ties (α = π, where branch 0 and branch n − 1 have equal ‖Re **v**‖) go to 0.
     """
-    return np.argmax(cayley_branch_margins(q, n), axis=-1).astype(np.int64)
+    m = cayley_branch_margins(q, n)
+    near_best = m >= np.max(m, axis=-1, keepdims=True) - 1e-12  # ties within rounding -> lowest k
+    return np.argmax(near_best, axis=-1).astype(np.int64)
 
 
 def branch_of(v: DualVector, n: int) -> np.ndarray:
@@ -400,8 +454,7 @@ def _raise_singular(qc: DualQuaternion, n: int, k: np.ndarray, bad: np.ndarray):
             f" coordinates for a half-turn (rotation angle {alpha:.17g}){where}; use n ≥ 2,"
             f" e.g. cayley_inverse(q, 2), whose principal branch is finite for every pose"
         )
-    margins = cayley_branch_margins(qc[idx] if idx else qc, n)
-    best = int(np.argmax(margins))
+    best = int(cayley_best_branch(qc[idx] if idx else qc, n))
     raise SingularBranchError(
         f"cayley_inverse: branch {kk} of the order-{n} Cayley map is singular at this pose"
         f" (rotation angle {alpha:.17g}){where}: its coordinates are not finite there; branch"
@@ -435,8 +488,10 @@ def shadow(v: DualVector, n: int, m: int = 1) -> DualVector:
     """The shadow S_m(**v**) = tan(arctan|**v**| + mπ/n) **v**/|**v**| of Cayley-n coordinates.
 
     S_m(**v**) are coordinates of the same pose for every integer m (the paper's relation
-    |v_k| = (|v₀| + tan(kπ/n))/(1 − |v₀| tan(kπ/n)), §7), S_0 = S_n = id and S_a∘S_b = S_{a+b};
-    S_1 … S_{n−1} run through the other n − 1 branches. With c = tan(mπ/n):
+    |v_k| = (|v₀| + tan(kπ/n))/(1 − |v₀| tan(kπ/n)), §7, with signed magnitudes along the
+    direction of **v**), S_0 = S_n = id, and S_1 … S_{n−1} run through the other n − 1
+    branches. (S_a∘S_b = S_{a+b} only while S_b keeps the direction of **v**: S_a measures the
+    angle along its own argument's direction.) With c = tan(mπ/n):
     S_m(**v**) = (|**v**| + c)/(1 − c|**v**|) · **v**/|**v**| in dual arithmetic; at Re **v** = 0
     the direction is **u** = v⁰/‖v⁰‖ (u⁰ = 0, the family member of :func:`cayley_inverse`) and
     at **v** = 0 it is e_z.
