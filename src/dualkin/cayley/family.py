@@ -157,7 +157,13 @@ class CaymParameterization:
 
     def _solve_radial(self, W: DualNumber) -> DualNumber:
         """Y with Y = a(Y)² W, as a dual number (Newton + bisection on the real part)."""
-        Wr = np.asarray(W.real, dtype=np.float64)
+        with np.errstate(all="ignore"):
+            y, dgy = self._solve_radial_real(np.asarray(W.real, dtype=np.float64))
+        return DualNumber._new(y, W.dual / dgy)
+
+    def _solve_radial_real(self, Wr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(y, g'(y)) with g(y) = y/a(y)² = W: bracketing in [0, radius²), then Newton steps
+        kept inside the bracket (bisection otherwise); vectorised over the batch."""
 
         def g(y):
             A = self.a(DualNumber._new(y, np.zeros_like(y))).real
@@ -170,10 +176,10 @@ class CaymParameterization:
             hi = np.full_like(Wr, hi_cap * (1.0 - 1e-15))
         else:
             hi = np.maximum(Wr, 1.0)
-            for _ in range(2100):
+            for _ in range(1000):
                 gh, _ = g(hi)
                 short = gh < Wr
-                if not np.any(short):
+                if not np.any(short) or np.any(hi > 1e290):
                     break
                 hi = np.where(short, hi * 2.0, hi)
         y = 0.5 * (lo + hi)
@@ -190,14 +196,15 @@ class CaymParameterization:
             y = y_new
             if np.all(done):
                 break
+        y = np.where(Wr == 0, 0.0, y)
         gy, dgy = g(y)
         resid = np.abs(gy - Wr) / np.maximum(1.0, Wr)
-        if np.any(resid > 1e-12) or np.any(dgy <= 0):
+        if not (np.all(resid <= 1e-12) and np.all(dgy > 0)):
             raise ValueError(
                 f"{self.name}: could not solve v = a(v·v) w for v (Y/a(Y)² is not increasing or"
                 " W is outside its range); pass scale_from_W to CaymParameterization"
             )
-        return DualNumber._new(y, W.dual / dgy)
+        return y, dgy
 
     # --- Parameterization protocol ------------------------------------------------------------
     def to_dual_quaternion(self, v: DualVector) -> DualQuaternion:
