@@ -749,15 +749,16 @@ class KinematicsResult:
         return coords, rate
 
     # --- Jacobians (see jacobians.py) -------------------------------------------------------------
-    def joint_jacobians(self, extended: bool = False) -> np.ndarray:
+    def joint_jacobians(self, extended: bool = False, form: str = "array"):
         """All world-frame joint screws as ``(*batch, 6, nv)`` (== ``pin.computeJointJacobians``).
 
         ``extended=True`` gives the ``(*batch, 6, nvExtended)`` matrix that Pinocchio
-        returns for models with mimic joints (one column per mimic joint too).
+        returns for models with mimic joints (one column per mimic joint too);
+        ``form="dual"`` the columns as :class:`Twists` ``(*batch, ncols)``.
         """
         from .jacobians import joint_jacobians
 
-        return joint_jacobians(self, extended=extended)
+        return joint_jacobians(self, extended=extended, form=form)
 
     def joint_jacobian(self, joint, reference="local", form: str = "array"):
         """Jacobian of one joint (``pin.getJointJacobian``); see :func:`.jacobians.joint_jacobian`."""

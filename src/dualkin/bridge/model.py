@@ -358,6 +358,7 @@ class DualModel:
         if hasattr(model, "mimicking_joints"):
             mimic_of = dict(zip(list(model.mimicking_joints), list(model.mimicked_joints)))
         q_probe = pin.neutral(model)
+        self._v_probe = np.ones(model.nv)
         nodes: list[_Node] = [_Node(JointKind.FIXED, -1, 0, _identity8())]
         joint_node = [0]
         for i in range(1, self.njoints):
@@ -481,46 +482,52 @@ class DualModel:
                 )
             node.kind = kind
             node.unbounded = unbounded
-            axis, pitch = self._probe_screw(jm, node, q_probe, i, name, inner, pin)
+            axis, pitch = self._probe_screw(jm, node, q_probe, self._v_probe, i, name, inner)
             node.axis = axis
             node.pitch = pitch
         nodes.append(node)
         return len(nodes) - 1
 
     @staticmethod
-    def _probe_screw(jm, node, q_probe, i, name, inner, pin):
-        """Axis u and pitch h of a one-dof joint from Pinocchio's constant S = scaling·(u, h u).
+    def _probe_screw(jm, node, q_probe, v_probe, i, name, inner):
+        """Axis u and pitch h of a one-dof joint from Pinocchio's joint velocity at v = 1.
 
-        Read from ``jdata.S`` (RevoluteUnboundedUnaligned exposes no axis, and a mimic
-        joint hides the mimicking model); attributes are used where Python exposes them.
+        ``jdata.v`` = scaling·(h u, u) is read (not ``jdata.S``: for a mimic helical joint
+        Pinocchio 4.1's S lacks the pitch term, although its M and v have it), because
+        RevoluteUnboundedUnaligned exposes no axis to Python and a mimic joint hides the
+        mimicking model. Attributes are used where Python exposes them.
         """
         suffix = inner[len("JointModel") :]
+        if node.mimic and suffix == "HelicalUnaligned":
+            raise NotImplementedError(
+                f"joint {i} '{name}' is a JointModelMimic of JointModelHelicalUnaligned: Pinocchio"
+                " 4.1 does not expose its axis and crashes when evaluating it"
+            )
         tail = suffix[-1]
-        if suffix[-1] in "XYZ" and suffix[:-1] in ("R", "RUB", "P", "H"):
+        if tail in "XYZ" and suffix[:-1] in ("R", "RUB", "P", "H"):
             axis = np.array(_AXES[tail])
             pitch = 0.0
             if suffix[:-1] == "H":
                 if node.mimic:
-                    S = _probe_S(jm, q_probe)
-                    pitch = float(S[tail_index(tail)] / S[3 + tail_index(tail)])
+                    vel = _probe_velocity(jm, q_probe, v_probe)
+                    k = "XYZ".index(tail)
+                    pitch = float(vel[k] / vel[3 + k])
                 else:
                     pitch = float(jm.extract().pitch)
             return axis, pitch
-        S = _probe_S(jm, q_probe)
+        vel = _probe_velocity(jm, q_probe, v_probe)
         scale = node.scaling if node.mimic else 1.0
         if scale == 0.0:
             raise NotImplementedError(
                 f"joint {i} '{name}': a mimic joint with scaling 0 and an unaligned axis hides"
                 " its axis from Python"
             )
-        S = S / scale
-        lin, ang = S[:3], S[3:]
+        vel = vel / scale
+        lin, ang = vel[:3], vel[3:]
         if node.kind == JointKind.PRISMATIC:
             return _unit_axis(lin, i, name, inner), 0.0
         axis = _unit_axis(ang, i, name, inner)
-        pitch = float(lin @ axis) if node.kind == JointKind.HELICAL else 0.0
-        if node.kind == JointKind.HELICAL and not node.mimic:
-            pitch = float(jm.extract().pitch)
+        pitch = float(jm.extract().pitch) if node.kind == JointKind.HELICAL else 0.0
         return axis, pitch
 
     def _velocity_matrix(self, k: int):
@@ -714,11 +721,11 @@ def _one_dof_kind(type_name: str):
     return None, False
 
 
-def _probe_S(jm, q_probe) -> np.ndarray:
-    """Pinocchio's motion subspace of a one-dof joint model at ``q_probe``, ``[v, ω]`` (6,)."""
+def _probe_velocity(jm, q_probe, v_probe) -> np.ndarray:
+    """Pinocchio's ``jdata.v`` ``[v, ω]`` (6,) of a one-dof joint at ``q_probe`` and v = 1."""
     jd = jm.createData()
-    jm.calc(jd, q_probe)
-    return np.asarray(jd.S, dtype=np.float64).reshape(6)
+    jm.calc(jd, q_probe, v_probe)
+    return np.asarray(jd.v.vector, dtype=np.float64).reshape(6)
 
 
 def _unit_axis(axis, i, name, type_name) -> np.ndarray:

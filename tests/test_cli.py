@@ -1,0 +1,148 @@
+"""The ``dualkin`` command: ``fk`` and ``validate`` (issue 5), subcommand discovery."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+import types
+
+import numpy as np
+import pytest
+from tolerances import FK_PLACEMENT
+
+from dualkin import cli, commands
+
+
+def run(capsys, *argv):
+    code = cli.main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def differences(out: str) -> dict[str, float]:
+    block = out.split("Difference to Pinocchio (max abs)")[1].strip().splitlines()
+    vals = {}
+    for line in block:
+        m = re.match(r"\s*(.+?)\s+([0-9.]+e[-+][0-9]+)$", line)
+        if not m:
+            break
+        vals[m.group(1)] = float(m.group(2))
+    return vals
+
+
+def test_fk_default_is_panda_end_effector(capsys):
+    code, out, err = run(capsys, "fk")
+    assert code == 0, err
+    assert "robot 'panda'" in out and "'panda_hand_tcp'" in out
+    for section in (
+        "Unit dual quaternion",
+        "Orthogonal dual tensor",
+        "Mozzi–Chasles",
+        "Cayley-3 coordinates",
+    ):
+        assert section in out
+    assert "branch='auto'" in out
+    d = differences(out)
+    assert len(d) == 4 and max(d.values()) <= FK_PLACEMENT
+
+
+def test_fk_options(capsys):
+    code, out, err = run(
+        capsys, "fk", "solo12", "--q", "random", "--v", "random", "--n", "4", "--frame", "FL_FOOT"
+    )
+    assert code == 0, err
+    assert "'FL_FOOT'" in out and "k = 3:" in out and "Cayley-4 rates" in out
+    assert max(differences(out).values()) <= FK_PLACEMENT
+    diffs = [float(x) for x in re.findall(r"diff ([0-9.]+e[-+][0-9]+)", out)]
+    assert len(diffs) == 3 and max(diffs) <= 1e-11
+    code, out, err = run(capsys, "fk", "ur5", "--q", "0", "0.1", "0.2", "0.3", "0.4", "0.5")
+    assert code == 0 and "command line" in out
+    code, out, err = run(capsys, "fk", "ur5", "--q", "0,0.1,0.2,0.3,0.4,0.5", "--frame", "3")
+    assert code == 0 and "frame 3 " in out
+
+
+def test_fk_non_unit_quaternion_warns(capsys):
+    q = ["0", "0", "0.3", "0", "0", "0", "2"] + ["0.1"] * 12
+    code, out, err = run(capsys, "fk", "solo12", "--q", *q)
+    assert code == 0
+    assert "warning:" in out and "normalised" in out
+    assert max(differences(out).values()) <= FK_PLACEMENT
+
+
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["fk", "pandaa"], "close matches: panda"),
+        (["fk", "panda", "--frame", "panda_hand_tpc"], "panda_hand_tcp"),
+        (["fk", "panda", "--q", "1", "2"], r"needs 9 numbers \(nq = 9 for robot 'panda'\), got 2"),
+        (["fk", "panda", "--q", "a", "b"], "takes 9 numbers"),
+        (["fk", "panda", "--q", "nan", "0", "0", "0", "0", "0", "0", "0", "0"], "must be finite"),
+        (["fk", "panda", "--v", "1"], r"nv = 9"),
+        (["fk", "panda", "--n", "0"], "--n must be"),
+        (["validate", "pandaa"], "close matches: panda"),
+        (["validate", "--all", "panda"], "not both"),
+        (["validate", "--samples", "0"], "--samples"),
+    ],
+)
+def test_bad_input_exit_code_2(capsys, argv, message):
+    code, out, err = run(capsys, *argv)
+    assert code == 2
+    assert re.search(message, err), err
+
+
+def test_validate_rows_and_json(capsys, tmp_path):
+    path = tmp_path / "out.json"
+    code, out, err = run(
+        capsys, "validate", "ur5", "mimic+mimic", "cassie", "--samples", "10", "--json", str(path)
+    )
+    assert code == 0, out + err
+    lines = out.splitlines()
+    assert lines[0].startswith("robot")
+    assert lines[1].startswith("ur5 ") and " ok " in lines[1]
+    assert lines[2].startswith("mimic+mimic ") and " ok " in lines[2]
+    assert lines[3].startswith("cassie ") and "skipped" in lines[3]
+    assert "3 models: 2 ok, 0 FAIL, 1 skipped, 0 error" in out
+    data = json.loads(path.read_text())
+    assert [d["name"] for d in data] == ["ur5", "mimic+mimic", "cassie"]
+
+
+def test_validate_exit_code_1_on_failure(capsys, monkeypatch):
+    from dualkin.bridge import fk
+
+    real = fk.Twists.vector6
+    monkeypatch.setattr(fk.Twists, "vector6", lambda self: real(self) * (1 + 1e-6))
+    code, out, err = run(capsys, "validate", "ur5", "--samples", "3", "--no-jacobians")
+    assert code == 1
+    assert "FAIL" in out
+
+
+def test_no_command_prints_help(capsys):
+    code, out, err = run(capsys)
+    assert code == 2 and "fk" in out and "validate" in out
+
+
+def test_subcommands_are_discovered(monkeypatch):
+    names = [m.NAME for m in commands.discover()]
+    assert names[:2] == ["fk", "validate"]
+    fake = types.ModuleType("dualkin.commands.fake")
+    fake.NAME, fake.HELP, fake.ORDER = "fake", "a plugged-in subcommand", 5
+    fake.add_arguments = lambda p: p.add_argument("--x", type=int, default=1)
+    fake.run = lambda args: args.x + 40
+    real = commands.discover
+    monkeypatch.setattr(commands, "discover", lambda: [fake] + real())
+    assert cli.main(["fake", "--x", "2"]) == 42
+    assert "a plugged-in subcommand" in cli.build_parser().format_help()
+
+
+def test_python_dash_m_entry_point():
+    proc = subprocess.run(
+        [sys.executable, "-m", "dualkin", "fk", "ur5", "--q", "neutral"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "robot 'ur5'" in proc.stdout and "(neutral)" in proc.stdout
+    assert np.isfinite(max(differences(proc.stdout).values()))
