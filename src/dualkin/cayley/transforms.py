@@ -353,10 +353,19 @@ def cayley_branch_margins(q, n: int) -> np.ndarray:
     """:func:`cayley_margin` of every branch of the pose, shape ``(*batch, n)`` (no coordinates
     are formed, so singular branches simply get margin 0)."""
     n = check_order(n)
-    qc = pose_quaternion(q)
+    return _branch_margins(pose_quaternion(q), n)
+
+
+def _branch_margins(qc: DualQuaternion, n: int) -> np.ndarray:
     theta = np.arctan2(np.linalg.norm(qc.real[..., 1:], axis=-1), qc.real[..., 0])
     k = np.arange(n)
     return _margin_from_phi(_pose_phi(theta[..., None], n, k), n)
+
+
+def _best_branch(qc: DualQuaternion, n: int) -> np.ndarray:
+    m = _branch_margins(qc, n)
+    near_best = m >= np.max(m, axis=-1, keepdims=True) - 1e-12  # ties within rounding -> lowest k
+    return np.argmax(near_best, axis=-1).astype(np.int64)
 
 
 def cayley_best_branch(q, n: int) -> np.ndarray:
@@ -365,9 +374,7 @@ def cayley_best_branch(q, n: int) -> np.ndarray:
     With pose-level labels this is branch 0 for every pose (its margin 2π − α ≥ π beats every
     shadow's ≤ π); ties (α = π, where branch 0 and branch n − 1 have equal ‖Re **v**‖) go to 0.
     """
-    m = cayley_branch_margins(q, n)
-    near_best = m >= np.max(m, axis=-1, keepdims=True) - 1e-12  # ties within rounding -> lowest k
-    return np.argmax(near_best, axis=-1).astype(np.int64)
+    return _best_branch(pose_quaternion(q), check_order(n))
 
 
 def branch_of(v: DualVector, n: int) -> np.ndarray:
@@ -434,7 +441,7 @@ def cayley_inverse(q, n: int, branch=0) -> DualVector:
     qc = pose_quaternion(q)
     b = check_branch(branch, n, qc.batch_shape)
     if isinstance(b, str):
-        b = cayley_best_branch(qc, n)
+        b = _best_branch(qc, n)
     v, singular = _branch_coordinates(qc, n, b)
     bad = singular | ~v.is_finite()
     if np.any(bad):
@@ -454,7 +461,7 @@ def _raise_singular(qc: DualQuaternion, n: int, k: np.ndarray, bad: np.ndarray):
             f" coordinates for a half-turn (rotation angle {alpha:.17g}){where}; use n ≥ 2,"
             f" e.g. cayley_inverse(q, 2), whose principal branch is finite for every pose"
         )
-    best = int(cayley_best_branch(qc[idx] if idx else qc, n))
+    best = int(_best_branch(qc[idx] if idx else qc, n))
     raise SingularBranchError(
         f"cayley_inverse: branch {kk} of the order-{n} Cayley map is singular at this pose"
         f" (rotation angle {alpha:.17g}){where}: its coordinates are not finite there; branch"
