@@ -13,7 +13,31 @@ import numpy as np
 
 from ..algebra import DualNumber, DualTensor, DualVector
 
-__all__ = ["AxialTensor", "constant"]
+__all__ = ["AxialTensor", "apply_arrays", "constant"]
+
+
+_I1 = [1, 2, 0]
+_I2 = [2, 0, 1]
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b on arrays (…, 3) (faster than np.cross on small batches)."""
+    return a[..., _I1] * b[..., _I2] - a[..., _I2] * b[..., _I1]
+
+
+def apply_arrays(ar, ad, br, bd, cr, cd, vr, vd, xr, xd):
+    """(a I + b ṽ + c **v**⊗**v**) **x** on raw arrays: coefficients of batch shape, vectors
+    ``(…, 3)``; returns (real, dual) arrays. The hot path of the integrators."""
+    vr, vd, xr, xd = np.broadcast_arrays(vr, vd, xr, xd)
+    C = _cross(np.stack([vr, vr, vd]), np.stack([xr, xd, xr]))
+    dr = np.sum(vr * xr, -1)
+    dd = np.sum(vr * xd + vd * xr, -1)
+    a_r, a_d, b_r, b_d = ar[..., None], ad[..., None], br[..., None], bd[..., None]
+    k_r = (cr * dr)[..., None]
+    k_d = (cr * dd + cd * dr)[..., None]
+    real = a_r * xr + b_r * C[0] + k_r * vr
+    dual = a_r * xd + a_d * xr + b_r * (C[1] + C[2]) + b_d * C[0] + k_r * vd + k_d * vr
+    return real, dual
 
 
 def constant(value: float, like: DualNumber) -> DualNumber:
@@ -52,13 +76,19 @@ class AxialTensor:
 
     def apply(self, x: DualVector) -> DualVector:
         """T **x** for a dual vector **x** broadcasting with ``B``."""
-        v = self.v
-        return x * self.a + v.cross(x) * self.b + v * (v.dot(x) * self.c)
+        return self._apply(x, 1.0)
 
     def apply_transpose(self, x: DualVector) -> DualVector:
         """Tᵀ **x**."""
-        v = self.v
-        return x * self.a - v.cross(x) * self.b + v * (v.dot(x) * self.c)
+        return self._apply(x, -1.0)
+
+    def _apply(self, x: DualVector, sign: float) -> DualVector:
+        a, b, c, v = self.a, self.b, self.c, self.v
+        real, dual = apply_arrays(
+            a.real, a.dual, sign * b.real, sign * b.dual, c.real, c.dual,
+            v.real, v.dual, x.real, x.dual,
+        )  # fmt: skip
+        return DualVector._new(real, dual)
 
     def inverse(self) -> AxialTensor:
         """T⁻¹ = α I + β ṽ + γ **v**⊗**v** in closed form (no division by Y = **v**·**v**).

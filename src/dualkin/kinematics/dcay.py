@@ -7,7 +7,8 @@ q = q_n(Y) (Theorem 13, corrected Lemma 2):
 * dcay_n⁻¹ = (p/2q) I − ½ṽ + (s_n/(2nq)) **v**⊗**v**   (Eq. 89), s_n = (Nq − np)/Y;
 
 r_n and s_n are polynomials (MATH.md §1.8; :mod:`dualkin.kinematics.polynomials`), so
-both operators are exact at pure translations (Re **v** = 0) and stable at **v** = 0.
+both operators are exact at pure translations (Re **v** = 0) and stable at **v** = 0; they are
+evaluated through the bounded scalars of :func:`~dualkin.kinematics.polynomials.cayley_scalars`.
 
 Conventions (MATH.md §1.8, checked by finite differences in the tests):
 spatial **ω** = dcay_n **v̇** (Eq. 86), body **ω**_B = dcay_nᵀ **v̇**;
@@ -23,9 +24,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..algebra import DualNumber, DualTensor, DualVector
-from ..cayley.polynomials import check_order, pq_normalized
-from .axial import AxialTensor, constant
-from .polynomials import poly_over_power, tangent_coefficients
+from ..cayley.polynomials import check_order
+from .axial import AxialTensor, apply_arrays, constant
+from .polynomials import cayley_scalars, scalar_arrays
 
 __all__ = [
     "check_dcay_invertible",
@@ -35,18 +36,34 @@ __all__ = [
     "dcay_inv_body",
     "dcay_axial",
     "dcay_inv_axial",
+    "dcay_inv_apply",
+    "dcay_inv_kernel",
+    "chart_margin_from_phi",
 ]
 
 #: |nφ − mπ| (φ = arctan|Re v|) below which dcay_n⁻¹ is reported singular
 _SINGULAR_ANGLE = 1e-13
-#: Y below which r_n, s_n are evaluated as polynomials (above: as quotients, no cancellation)
-_POLY_BELOW = 0.1
 
 
 def _require_vector(v, name: str = "v") -> DualVector:
     if not isinstance(v, DualVector):
         raise TypeError(f"{name} must be a DualVector (Cayley-n coordinates), got {type(v).__name__}")
     return v
+
+
+def _singular_phi(phi: np.ndarray, n: int) -> np.ndarray:
+    """Where nφ = mπ with 1 ≤ m < n/2 (φ = arctan|Re v|): q_n(|v|) = 0."""
+    m = np.round(n * phi / np.pi)
+    return (m >= 1) & (2 * m < n) & (np.abs(n * phi - m * np.pi) <= _SINGULAR_ANGLE)
+
+
+def _raise_singular(phi, bad, n, name="v"):
+    worst = float(np.max(np.where(bad, np.tan(phi), 0.0)))
+    raise ValueError(
+        f"dcay_{n}^-1 is singular at |Re {name}| = {worst:.17g}: q_{n}(|{name}|) = 0, the"
+        f" rotation angle 2n·arctan|{name}| is a multiple of 2π (for n ≥ 3 first at"
+        f" |{name}| = tan(π/n)); use another branch"
+    )
 
 
 def check_dcay_invertible(v: DualVector, n: int, name: str = "v") -> None:
@@ -57,77 +74,81 @@ def check_dcay_invertible(v: DualVector, n: int, name: str = "v") -> None:
     |v| = tan(π/n)). For n = 1, 2 there is no singular point at finite **v**.
     """
     phi = np.arctan(np.linalg.norm(v.real, axis=-1))
-    m = np.round(n * phi / np.pi)
-    bad = (m >= 1) & (2 * m < n) & (np.abs(n * phi - m * np.pi) <= _SINGULAR_ANGLE)
+    bad = _singular_phi(phi, n)
     if np.any(bad):
-        worst = float(np.max(np.where(bad, np.tan(phi), 0.0)))
-        raise ValueError(
-            f"dcay_{n}^-1 is singular at |Re {name}| = {worst:.17g}: q_{n}(|{name}|) = 0, the"
-            f" rotation angle 2n·arctan|{name}| is a multiple of 2π (for n ≥ 3 first at"
-            f" |{name}| = tan(π/n)); use another branch"
-        )
+        _raise_singular(phi, bad, n, name)
 
 
-def _select(small: np.ndarray, a: DualNumber, b: DualNumber) -> DualNumber:
-    return DualNumber._new(np.where(small, a.real, b.real), np.where(small, a.dual, b.dual))
-
-
-def _quotient(coefficients, numerator, Y: DualNumber, power: float) -> DualNumber:
-    """P(Y)/N^power for a polynomial P(Y) = numerator/Y: the exact polynomial below
-    :data:`_POLY_BELOW`, numerator/Y above (no cancellation there, no 2ⁿ growth)."""
-    small = Y.real < _POLY_BELOW
-    safe = _select(small, constant(1.0, Y), Y)
-    if small.all():
-        return poly_over_power(coefficients, Y, power)
-    trig = numerator(safe) / safe
-    if not small.any():
-        return trig
-    tiny = _select(small, Y, constant(0.0, Y))
-    return _select(small, poly_over_power(coefficients, tiny, power), trig)
+def chart_margin_from_phi(phi: np.ndarray, n: int) -> np.ndarray:
+    """2n·dist(φ, {π/2} ∪ {mπ/n : m ≥ 1}): the rotation angle left before the Cayley-n chart
+    degenerates (|v| → ∞ or q_n = 0), as :func:`dualkin.cayley.cayley_margin` defines it."""
+    step = np.pi / n
+    m = np.maximum(np.rint(phi / step), 1.0)
+    return np.maximum(2.0 * n * np.minimum(np.abs(phi - m * step), np.pi / 2 - phi), 0.0)
 
 
 def dcay_axial(v: DualVector, n: int) -> AxialTensor:
     """dcay_n(**v**) (Eq. 88) as a I + b ṽ + c **v**⊗**v** (see :class:`AxialTensor`).
 
-    a = 2p̃q̃, b = 2q̃², c = 2r_n/Nⁿ with the normalised p̃ = p_n/N^{n/2}, q̃ = q_n/N^{n/2}
-    (a bounded rotation recursion, :func:`~dualkin.cayley.polynomials.pq_normalized`) and
-    r_n/Nⁿ = (n/N − p̃q̃)/Y, evaluated as the exact polynomial for small Y.
+    a = 2PQ = q_{2n}/Nⁿ, b = 2Q² = 2q_n²/Nⁿ, c = 2r_n/Nⁿ with the normalised scalars of
+    :func:`~dualkin.kinematics.polynomials.cayley_scalars`.
     """
     v = _require_vector(v)
     n = check_order(n)
-    c = tangent_coefficients(n)
-    Y = v.squared_norm()
-    P, Q = pq_normalized(Y, n)
-    PQ = P * Q
-    r = _quotient(c.r, lambda y: n / (1.0 + y) - _pq_product(y, n), Y, n)
-    return AxialTensor(PQ * 2.0, Q * Q * 2.0, r * 2.0, v)
-
-
-def _pq_product(Y: DualNumber, n: int) -> DualNumber:
-    P, Q = pq_normalized(Y, n)
-    return P * Q
+    S = cayley_scalars(v.squared_norm(), n)
+    P, Q = S["P"], S["Q"]
+    return AxialTensor(P * Q * 2.0, Q * Q * 2.0, S["r"] * 2.0, v)
 
 
 def dcay_inv_axial(v: DualVector, n: int) -> AxialTensor:
     """dcay_n⁻¹(**v**) (Eq. 89) as a I + b ṽ + c **v**⊗**v**; ``ValueError`` where q_n = 0.
 
-    a = p̃/(2q̃), b = −½, c = s̃/(2n q̃) with s̃ = s_n/N^{n/2} = (N q̃ − n p̃)/Y, evaluated as the
-    exact polynomial for small Y.
+    a = p_n/(2q_n) = P/(2Q), b = −½, c = s_n/(2n q_n) = s/(2nQ) (:func:`cayley_scalars`).
     """
     v = _require_vector(v)
     n = check_order(n)
     check_dcay_invertible(v, n)
-    c = tangent_coefficients(n)
     Y = v.squared_norm()
-    P, Q = pq_normalized(Y, n)
+    S = cayley_scalars(Y, n)
+    inv_q = _reciprocal(S["Q"])
+    return AxialTensor(S["P"] * inv_q * 0.5, constant(-0.5, Y), S["s"] * inv_q * (0.5 / n), v)
 
-    def numerator(y):
-        p, q = pq_normalized(y, n)
-        return (1.0 + y) * q - n * p
 
-    s = _quotient(c.s, numerator, Y, 0.5 * n)
-    inv_q = 1.0 / Q
-    return AxialTensor(P * inv_q * 0.5, constant(-0.5, Y), s * inv_q * (0.5 / n), v)
+def dcay_inv_apply(v: DualVector, n: int, twist: DualVector, frame: str = "spatial") -> DualVector:
+    """**v̇** = dcay_n⁻¹(**v**) **ω** (spatial) or dcay_n^{−T}(**v**) **ω**_B (body), Eq. (87).
+
+    The same coefficients as :func:`dcay_inv_axial`, fused on raw arrays (the integrators'
+    right-hand side). ``ValueError`` where q_n = 0.
+    """
+    real, dual, _ = dcay_inv_kernel(v.real, v.dual, twist.real, twist.dual, n, frame == "body")
+    return DualVector._new(real, dual)
+
+
+def dcay_inv_kernel(vr, vd, xr, xd, n: int, body: bool):
+    """(real, dual, φ) of dcay_n^{−1}(**v**)**x** (or dcay_n^{−T}**x** if ``body``) on raw arrays,
+    with φ = arctan|Re **v**| (for the chart margin). ``ValueError`` where q_n = 0."""
+    y = np.einsum("...i,...i->...", vr, vr)
+    yd = 2.0 * np.einsum("...i,...i->...", vr, vd)
+    phi = np.arctan(np.sqrt(y))
+    bad = _singular_phi(phi, n)
+    if bad.any():
+        _raise_singular(phi, bad, n)
+    S = scalar_arrays(y, n, r=False, phi=phi)
+    P, Q, s = S["P"], S["Q"], S["s"]
+    iq = 1.0 / Q
+    a = 0.5 * P * iq
+    c = (0.5 / n) * s * iq
+    a_d = yd * (0.5 * S["dP"] * iq - a * S["dQ"] * iq)
+    c_d = yd * ((0.5 / n) * S["ds"] * iq - c * S["dQ"] * iq)
+    b = np.full_like(y, 0.5 if body else -0.5)
+    real, dual = apply_arrays(a, a_d, b, np.zeros_like(y), c, c_d, vr, vd, xr, xd)
+    return real, dual, phi
+
+
+def _reciprocal(x: DualNumber) -> DualNumber:
+    """1/x for a dual number with non-zero real part (checked by the caller)."""
+    inv = 1.0 / x.real
+    return DualNumber._new(inv, -x.dual * inv * inv)
 
 
 def dcay(v: DualVector, n: int) -> DualTensor:

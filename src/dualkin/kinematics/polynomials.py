@@ -8,10 +8,10 @@ Y = **v**·**v** (a dual number) and N = 1 + Y the two quotients are *polynomial
 * s_n(Y) = (N q_n − n p_n) / Y         (the **v**⊗**v** coefficient of dcay_n⁻¹, Eq. 89),
 
 with p_n, q_n of Theorem 13 (corrected Lemma 2). Their exact integer coefficients are
-computed here once per n (:func:`tangent_coefficients`), and every coefficient of the
-tangent operators is evaluated as P(Y)/N^m by :func:`poly_over_power`, which writes
-P(Y)/N^m = Σ c_k t^k u^{m−k} with u = 1/N ∈ (0, 1] and t = Y/N ∈ [0, 1): every term is
-bounded by |c_k|, so nothing overflows for large n or |**v**| (MATH.md §3.7).
+computed here once per n (:func:`tangent_coefficients`). :func:`cayley_scalars` evaluates
+the four normalised scalars P = p_n/N^{n/2}, Q = q_n/N^{n/2}, r_n/Nⁿ and s_n/N^{n/2} that the
+operators need as dual functions of Y — bounded for every n and |**v**| (no overflow,
+MATH.md §3.7), exact at Y = 0, at a cost independent of n.
 """
 
 from __future__ import annotations
@@ -24,7 +24,13 @@ import numpy as np
 from ..algebra import DualNumber
 from ..cayley.polynomials import binomial_coefficients, check_order
 
-__all__ = ["tangent_coefficients", "poly_over_power", "TangentCoefficients"]
+__all__ = [
+    "tangent_coefficients",
+    "cayley_scalars",
+    "scalar_arrays",
+    "TangentCoefficients",
+    "poly_below",
+]
 
 
 def _mul(a: list[int], b: list[int]) -> list[int]:
@@ -89,38 +95,98 @@ def tangent_coefficients(n: int) -> TangentCoefficients:
     return TangentCoefficients(check_order(n))
 
 
-def poly_over_power(coefficients, Y: DualNumber, power: float) -> DualNumber:
-    """P(Y) / N^power with N = 1 + Y, for P = Σ c_k Y^k of degree ≤ ``power``.
+# --- the four scalar functions of dcay_n / dcay_n⁻¹, at constant cost in n ---------------------
+def poly_below(n: int) -> float:
+    """Y below which r and s are evaluated from their exact polynomials (above: the quotients).
 
-    Evaluated as Σ c_k t^k u^{power−k} with u = 1/N and t = Y/N = 1 − u (dual numbers),
-    so every term is bounded by |c_k| for Re Y ≥ 0: no overflow for large n or large Y.
-
-    Args:
-        coefficients: integer or float coefficients in ascending powers of Y.
-        Y: the dual number **v**·**v**, batch shape ``B`` (Re Y ≥ 0).
-        power: the (integer or half-integer) power m of N; must be ≥ deg P.
-
-    Returns:
-        DualNumber of batch shape ``B``.
+    min(0.1, 1/n): the quotients lose ≈ n·ε/Y, the polynomials' terms grow like (nY)^k.
     """
-    d = len(coefficients) - 1
-    if d > power:  # pragma: no cover - internal use only
-        raise ValueError(f"poly_over_power: degree {d} exceeds the power {power}")
-    u = 1.0 / (1.0 + Y)
-    t = Y * u
-    zero = np.zeros_like(Y.real)
-    total = DualNumber._new(zero, zero.copy())
-    t_k = None  # t**k, None for k = 0
-    for k, c in enumerate(coefficients):
-        if k:
-            t_k = t if k == 1 else t_k * t
-        if c == 0:
-            continue
-        term = u ** (d - k) if d > k else None
-        if t_k is not None:
-            term = t_k if term is None else term * t_k
-        if term is None:
-            total = total + float(c)
+    return min(0.1, 1.0 / n)
+
+
+def _horner(coefficients, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(P(y), P'(y)) by Horner's rule, coefficients in ascending powers."""
+    value = np.full_like(y, float(coefficients[-1]))
+    slope = np.zeros_like(y)
+    for c in coefficients[-2::-1]:
+        slope = slope * y + value
+        value = value * y + float(c)
+    return value, slope
+
+
+def _over_power(coefficients, y, m):
+    """(S(y)/N^m, d/dy[S(y)/N^m]) for small y ≥ 0 (N = 1 + y)."""
+    s, ds = _horner(coefficients, y)
+    N = 1.0 + y
+    inv = N**-m
+    return s * inv, (ds - m * s / N) * inv
+
+
+def scalar_arrays(
+    y: np.ndarray, n: int, *, r: bool = True, s: bool = True, phi: np.ndarray | None = None
+) -> dict:
+    """Real arrays of :func:`cayley_scalars` and their Y-derivatives, at real y = Re Y ≥ 0.
+
+    Keys ``P, dP, Q, dQ`` always, ``s, ds`` if ``s`` and ``r, dr`` if ``r`` (d· = d/dY);
+    ``phi`` = arctan √y may be passed when already known.
+    """
+    x = np.sqrt(np.maximum(y, 0.0))
+    if phi is None:
+        phi = np.arctan(x)
+    positive = x > 0
+    P = np.cos(n * phi)
+    Q = np.where(positive, np.sin(n * phi) / np.where(positive, x, 1.0), float(n))
+    N = 1.0 + y
+    dP = -n * Q / (2.0 * N)
+    out = {"P": P, "dP": dP, "Q": Q}
+    small = y < poly_below(n)
+    c = tangent_coefficients(n)
+    all_small = bool(small.all())
+    any_small = all_small or bool(small.any())
+    ys = y if not any_small else np.where(small, 1.0, y)  # safe divisors of the quotients
+    yt = np.where(small, y, 0.0) if any_small and not all_small else y
+    # s is needed for dQ = −s/(2N) in every case
+    if all_small:
+        sv, ds = _over_power(c.s, y, 0.5 * n)
+    else:
+        sv = (N * Q - n * P) / ys
+        ds = (Q - 0.5 * sv - n * dP - sv) / ys  # N·dQ = −s/2
+        if any_small:
+            s2, ds2 = _over_power(c.s, yt, 0.5 * n)
+            sv, ds = np.where(small, s2, sv), np.where(small, ds2, ds)
+    dQ = -sv / (2.0 * N)
+    out["dQ"] = dQ
+    if s:
+        out["s"], out["ds"] = sv, ds
+    if r:
+        if all_small:
+            rv, dr = _over_power(c.r, y, n)
         else:
-            total = total + term * float(c)
-    return total if power == d else total * u ** (power - d)
+            rv = (n / N - P * Q) / ys
+            dr = (-n / (N * N) - dP * Q - P * dQ - rv) / ys
+            if any_small:
+                r2, dr2 = _over_power(c.r, yt, n)
+                rv, dr = np.where(small, r2, rv), np.where(small, dr2, dr)
+        out["r"], out["dr"] = rv, dr
+    return out
+
+
+def cayley_scalars(Y: DualNumber, n: int) -> dict[str, DualNumber]:
+    """The normalised scalars of Theorem 20 as dual functions of Y = **v**·**v**, N = 1 + Y:
+
+    * P = p_n/N^{n/2} = cos nφ and Q = q_n/N^{n/2} = sin(nφ)/|v| (φ = arctan|v|): the unit
+      dual quaternion cay_{n/2}(**v**) is P + Q**v** (Eq. 50);
+    * r = r_n/Nⁿ = (n/N − PQ)/Y, the **v**⊗**v** coefficient of dcay_n is 2r (Eq. 88);
+    * s = s_n/N^{n/2} = (NQ − nP)/Y, that of dcay_n⁻¹ is s/(2nQ) (Eq. 89).
+
+    Real parts: P = cos nφ and Q = sin(nφ)/x (Q = n at x = 0; x = |Re v|), bounded and
+    accurate for any n. Derivatives from the exact identities P′ = −nQ/(2N), Q′ = −s/(2N) and
+    the quotient rule; r, s and their derivatives from the exact integer polynomials r_n, s_n
+    for Y < :func:`poly_below` (where the quotients cancel) and from the quotients above. The
+    cost does not grow with n. Needs Re Y ≥ 0.
+    """
+    n = check_order(n)
+    y = np.asarray(Y.real, dtype=np.float64)
+    yd = Y.dual
+    a = scalar_arrays(y, n)
+    return {k: DualNumber._new(a[k], yd * a["d" + k]) for k in ("P", "Q", "r", "s")}

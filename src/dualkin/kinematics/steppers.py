@@ -104,7 +104,8 @@ def error_norm(err: np.ndarray, y: np.ndarray, y_new: np.ndarray, rtol: float, a
 
 
 def next_step(h: float, norm: float, order: int, accepted: bool) -> float:
-    """Standard step-size update h·clip(0.9·norm^(−1/order), 0.2, 5) (≤ 1 after a rejection)."""
+    """Standard step-size update h·clip(0.9·norm^(−1/order), 0.2, 5); the factor is capped at 1
+    when ``accepted`` is False (after or at a rejection)."""
     if norm == 0.0:
         factor = 5.0
     else:
