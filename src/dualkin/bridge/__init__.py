@@ -18,6 +18,9 @@ from .conversions import (
     se3_from_dual_tensor,
     xyzquat_from_dual_quaternion,
 )
+from .fk import KinematicsResult, Placements, Twists, forward_kinematics
+from .jacobians import cayley_jacobian, frame_jacobian, joint_jacobian, joint_jacobians
+from .model import DualModel, JointKind, NonUnitConfigurationWarning
 
 __all__ = [
     "action_from_dual_tensor",
@@ -33,6 +36,20 @@ __all__ = [
     "se3_from_dual_quaternion",
     "se3_from_dual_tensor",
     "xyzquat_from_dual_quaternion",
+]
+# robot kinematics in dual form (issue 5)
+__all__ += [
+    "DualModel",
+    "JointKind",
+    "NonUnitConfigurationWarning",
+    "forward_kinematics",
+    "KinematicsResult",
+    "Placements",
+    "Twists",
+    "joint_jacobians",
+    "joint_jacobian",
+    "frame_jacobian",
+    "cayley_jacobian",
 ]
 
 # Optional parts written in their own modules; imported when present.

@@ -29,6 +29,8 @@ of the batch that keep the working set in cache); every batch is vectorised.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..algebra import DualVector
@@ -51,8 +53,9 @@ __all__ = [
     "DEFAULT_CHUNK_SIZE",
 ]
 
-#: batch elements processed per pass over the joints (keeps the working set in L2)
-DEFAULT_CHUNK_SIZE = 4096
+#: batch elements processed per pass over the joints: keeps the working set in cache and
+#: the 8×8k matmuls below OpenBLAS's multithreading threshold (erratic on 2 shared cores)
+DEFAULT_CHUNK_SIZE = 2048
 
 #: accepted names of the reference frames (also ``pin.LOCAL`` etc.)
 REFERENCE_FRAMES = ("local", "world", "local_world_aligned")
@@ -243,14 +246,15 @@ def forward_kinematics(
         :class:`KinematicsResult`.
     """
     q = dm.check_configuration(q, non_unit)
+    batch = q.shape[:-1]
     if v is not None:
         v = dm.check_velocity(v)
-        batch = np.broadcast_shapes(q.shape[:-1], v.shape[:-1])
-        v = np.broadcast_to(v, batch + (dm.nv,))
-    else:
-        batch = q.shape[:-1]
-    q = np.broadcast_to(q, batch + (dm.nq,))
-    n = int(np.prod(batch, dtype=np.int64))
+        if v.shape[:-1] != batch:
+            batch = np.broadcast_shapes(batch, v.shape[:-1])
+            v = np.broadcast_to(v, batch + (dm.nv,))
+    if q.shape[:-1] != batch:
+        q = np.broadcast_to(q, batch + (dm.nq,))
+    n = math.prod(batch)
     chunk = int(chunk_size or DEFAULT_CHUNK_SIZE)
     if chunk < 1:
         raise ValueError(f"chunk_size must be ≥ 1, got {chunk_size}")

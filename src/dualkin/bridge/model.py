@@ -663,15 +663,30 @@ class DualModel:
 
     # --- computation ------------------------------------------------------------------------
     def forward_kinematics(
-        self, q, v=None, *, non_unit: str = "warn", chunk_size: int | None = None
+        self,
+        q,
+        v=None,
+        *,
+        non_unit: str = "warn",
+        chunk_size: int | None = None,
+        backend: str = "numpy",
     ):
         """Batched forward kinematics (and twists with ``v``) in dual form.
 
-        See :func:`dualkin.bridge.fk.forward_kinematics`.
+        ``backend="numpy"`` (default) is the reference implementation,
+        :func:`dualkin.bridge.fk.forward_kinematics` (see there for the arguments and the
+        result); ``"numba"`` or ``"auto"`` hand the work to the compiled kernels of
+        :mod:`dualkin.bridge.fast`, which return the same result type.
         """
-        from .fk import forward_kinematics
+        if backend == "numpy":
+            from .fk import forward_kinematics
 
-        return forward_kinematics(self, q, v, non_unit=non_unit, chunk_size=chunk_size)
+            return forward_kinematics(self, q, v, non_unit=non_unit, chunk_size=chunk_size)
+        if backend not in ("numba", "auto"):
+            raise ValueError(f"backend must be 'numpy', 'numba' or 'auto', got {backend!r}")
+        from .fast import forward_kinematics as fast_forward_kinematics
+
+        return fast_forward_kinematics(self, q, v, non_unit=non_unit, backend=backend)
 
     def neutral(self) -> np.ndarray:
         """Pinocchio's neutral configuration ``(nq,)``."""

@@ -339,3 +339,59 @@ def write_json(reports, path) -> None:
     with open(path, "w", encoding="utf-8") as fh:
         json.dump([r.as_dict() for r in reports], fh, indent=2, default=float)
         fh.write("\n")
+
+
+# --- single-configuration references for ``dualkin fk`` (keeps Pinocchio inside the bridge) ---
+def default_configuration(model) -> tuple[np.ndarray, str]:
+    """(q, label): the model's first reference configuration, else Pinocchio's neutral."""
+    import pinocchio as pin
+
+    refs = list(model.referenceConfigurations)
+    for entry in refs:
+        q = np.array(entry.data(), dtype=np.float64)
+        if q.shape == (model.nq,):
+            return q, f"reference configuration '{entry.key()}'"
+    return np.array(pin.neutral(model)), "neutral"
+
+
+def neutral_configuration(model) -> np.ndarray:
+    """Pinocchio's neutral configuration ``(nq,)``."""
+    import pinocchio as pin
+
+    return np.array(pin.neutral(model))
+
+
+def pinocchio_frame_reference(model, q, frame: int, v=None) -> dict:
+    """Pinocchio's view of one frame at one configuration, for side-by-side printing.
+
+    Returns ``{"homogeneous": (4, 4) data.oMf[frame], "action": (6, 6) oMf.action,
+    "velocity": {"local"|"world"|"local_world_aligned": (6,) [v, ω]} or None}``.
+    """
+    import pinocchio as pin
+
+    data = model.createData()
+    if v is None:
+        pin.forwardKinematics(model, data, q)
+    else:
+        pin.forwardKinematics(model, data, q, v)
+    pin.updateFramePlacements(model, data)
+    M = data.oMf[frame]
+    out = {"homogeneous": np.array(M.homogeneous), "action": np.array(M.action), "velocity": None}
+    if v is not None:
+        out["velocity"] = {
+            name: np.array(pin.getFrameVelocity(model, data, frame, ref).vector)
+            for name, ref in (
+                ("local", pin.LOCAL),
+                ("world", pin.WORLD),
+                ("local_world_aligned", pin.LOCAL_WORLD_ALIGNED),
+            )
+        }
+    return out
+
+
+def pinocchio_exp6(alpha) -> np.ndarray:
+    """``pin.exp6`` of the dual Euler vector α + εα⁰ (``DualVector``), as a (4, 4) matrix."""
+    import pinocchio as pin
+
+    vec = np.concatenate([np.asarray(alpha.dual, dtype=np.float64), np.asarray(alpha.real)])
+    return np.array(pin.exp6(pin.Motion(vec)).homogeneous)

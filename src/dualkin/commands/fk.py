@@ -73,11 +73,16 @@ def _vector(values, size: int, what: str, size_name: str, robot: str, random, ne
 
 def run(args) -> int:
     import numpy as np
-    import pinocchio as pin
 
     import dualkin as dk
 
     from ..bridge.model import DualModel
+    from ..bridge.validate import (
+        default_configuration,
+        neutral_configuration,
+        pinocchio_exp6,
+        pinocchio_frame_reference,
+    )
     from ..cayley import cayley_inverse, cayley_margin
     from ..cli import UsageError
     from ..robots import load, random_configurations, random_velocities
@@ -106,17 +111,12 @@ def run(args) -> int:
         "nq",
         dm.name,
         lambda: random_configurations(model, 1, rng=args.seed)[0],
-        lambda: np.array(pin.neutral(model)),
+        lambda: neutral_configuration(model),
     )
     if args.q is not None and args.q[0] in ("random", "neutral") and len(args.q) == 1:
         qsource = args.q[0] + (f" (seed {args.seed})" if args.q[0] == "random" else "")
     if q is None:
-        refs = list(model.referenceConfigurations)
-        if refs:
-            key = refs[0].key()
-            q, qsource = np.array(refs[0].data()), f"reference configuration '{key}'"
-        else:
-            q, qsource = np.array(pin.neutral(model)), "neutral"
+        q, qsource = default_configuration(model)
     v = _vector(
         args.v, dm.nv, "v", "nv", dm.name, lambda: random_velocities(model, 1, rng=args.seed + 1)[0]
     )
@@ -143,13 +143,8 @@ def run(args) -> int:
         return s.replace("\n", "\n" + " " * indent)
 
     # Pinocchio reference on the same (normalised) configuration
-    data = model.createData()
-    if v is not None:
-        pin.forwardKinematics(model, data, qn, v)
-    else:
-        pin.forwardKinematics(model, data, qn)
-    pin.updateFramePlacements(model, data)
-    M = data.oMf[fid]
+    ref = pinocchio_frame_reference(model, qn, fid, v)
+    H_pin = ref["homogeneous"]
 
     pose = res.frame_placement(fid)
     fr = model.frames[fid]
@@ -164,8 +159,8 @@ def run(args) -> int:
         out.append(f"warning: {w.message}")
     out.append("")
     out.append("Pinocchio data.oMf")
-    out.append(f"  rotation    {arr(M.rotation, 14)}")
-    out.append(f"  translation {arr(M.translation, 14)}")
+    out.append(f"  rotation    {arr(H_pin[:3, :3], 14)}")
+    out.append(f"  translation {arr(H_pin[:3, 3], 14)}")
     out.append("")
     out.append("Unit dual quaternion  q̂ = r + ε s,  s = ½ p r,  components (w, x, y, z)")
     out.append(f"  r = {arr(pose.real, 6)}")
@@ -195,7 +190,6 @@ def run(args) -> int:
         f" k = 0 … {n - 1}: real part + ε dual part"
     )
     cay_err = 0.0
-    H_pin = M.homogeneous
     for k in range(n):
         try:
             vk = cayley_inverse(pose, n, k)
@@ -219,13 +213,10 @@ def run(args) -> int:
     diffs = []
     diffs.append(("dual quaternion → SE3   vs  data.oMf", np.abs(pose.homogeneous() - H_pin).max()))
     diffs.append(
-        ("dual tensor (6×6 image) vs  oMf.action", np.abs(T.block_matrix() - M.action).max())
+        ("dual tensor (6×6 image) vs  oMf.action", np.abs(T.block_matrix() - ref["action"]).max())
     )
-    alpha_vec = pose.euler_vector()
-    M_screw = pin.exp6(pin.Motion(np.concatenate([alpha_vec.dual, alpha_vec.real])))
-    diffs.append(
-        ("screw: exp6(α u + ε(d u + α u⁰)) vs oMf", np.abs(M_screw.homogeneous - H_pin).max())
-    )
+    H_screw = pinocchio_exp6(pose.euler_vector())
+    diffs.append(("screw: exp6(α u + ε(d u + α u⁰)) vs oMf", np.abs(H_screw - H_pin).max()))
     diffs.append((f"Cayley-{n}: cay(v_k), regular branches, vs oMf", cay_err))
     out.append("Difference to Pinocchio (max abs)")
     for label, e in diffs:
@@ -234,14 +225,10 @@ def run(args) -> int:
         out.append("")
         out.append(f"v = {arr(v, 4)}")
         out.append("Frame twist  ω + ε v  (angular + ε linear)  vs  pin.getFrameVelocity")
-        for ref, pref in (
-            ("local", pin.LOCAL),
-            ("world", pin.WORLD),
-            ("local_world_aligned", pin.LOCAL_WORLD_ALIGNED),
-        ):
-            tw = res.frame_twist(fid, ref)
-            e = np.abs(tw.vector6() - pin.getFrameVelocity(model, data, fid, pref).vector).max()
-            out.append(f"  {ref:<20} {arr(tw.real, 10)} + ε {arr(tw.dual, 10)}  diff {e:.1e}")
+        for name, vel in ref["velocity"].items():
+            tw = res.frame_twist(fid, name)
+            e = np.abs(tw.vector6() - vel).max()
+            out.append(f"  {name:<20} {arr(tw.real, 10)} + ε {arr(tw.dual, 10)}  diff {e:.1e}")
         try:
             coords, rate = res.cayley_rates(n, branch=0, frame=fid)
             out.append(f"Cayley-{n} rates (branch 0)  v̇ = dcay_{n}⁻¹(v) ω_world")

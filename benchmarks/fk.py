@@ -1,0 +1,124 @@
+"""Batched dual forward kinematics against ``pin.forwardKinematics`` looped from Python.
+
+    PYTHONPATH=src python benchmarks/fk.py [--robots panda ur5 talos_full] [--sizes 1 100 10000 100000]
+
+For each robot and batch size N, both sides are measured in the same run, interleaved
+(dual, Pinocchio, dual, …), best of ``--repeat`` runs:
+
+* ``pin FK``: ``for q in Q: pin.forwardKinematics(model, data, q)`` (all joints, data.oMi);
+* ``dual FK``: ``DualModel.forward_kinematics(Q)``: the unit dual quaternions of every
+  joint for the whole batch (input checks included);
+* ``pin FK+v`` / ``dual FK+v``: the same with velocities (data.v / the LOCAL dual twists).
+
+Times are per configuration (µs); ``ratio`` = pin / dual (> 1: the dual batch is faster).
+The machine is shared and noisy (PERF.md): only ratios measured side by side mean anything.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from dualkin.bridge.model import DualModel
+from dualkin.robots import load, random_configurations, random_velocities
+
+
+def best_time(fn, repeat: int, number: int) -> float:
+    """Best wall time of ``fn`` over ``repeat`` runs of ``number`` calls, per call."""
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / number)
+    return best
+
+
+def bench_robot(name: str, sizes, repeat: int, seed: int):
+    model = load(name, geometry=False).model
+    data = model.createData()
+    dm = DualModel(model, name)
+    rows = []
+    for n in sizes:
+        Q = random_configurations(model, n, rng=seed)
+        V = random_velocities(model, n, rng=seed + 1)
+        if n == 1:
+            Q1, V1 = Q[0], V[0]
+
+            def dual():
+                dm.forward_kinematics(Q1)
+
+            def dual_v():
+                dm.forward_kinematics(Q1, V1)
+
+            def pin_fk():
+                pin.forwardKinematics(model, data, Q1)
+
+            def pin_v():
+                pin.forwardKinematics(model, data, Q1, V1)
+
+            number = 2000
+        else:
+
+            def dual():
+                dm.forward_kinematics(Q)
+
+            def dual_v():
+                dm.forward_kinematics(Q, V)
+
+            def pin_fk():
+                for q in Q:
+                    pin.forwardKinematics(model, data, q)
+
+            def pin_v():
+                for q, v in zip(Q, V):
+                    pin.forwardKinematics(model, data, q, v)
+
+            number = max(1, 20_000 // n)
+        dual(), pin_fk()  # warm up (allocations, caches)
+        t = {"dual": np.inf, "pin": np.inf, "dual_v": np.inf, "pin_v": np.inf}
+        for _ in range(repeat):  # interleaved: both sides see the same machine state
+            t["dual"] = min(t["dual"], best_time(dual, 1, number))
+            t["pin"] = min(t["pin"], best_time(pin_fk, 1, number))
+            t["dual_v"] = min(t["dual_v"], best_time(dual_v, 1, number))
+            t["pin_v"] = min(t["pin_v"], best_time(pin_v, 1, number))
+        per = {k: v / n * 1e6 for k, v in t.items()}
+        rows.append((name, model.njoints - 1, n, per))
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--robots", nargs="+", default=["panda", "ur5", "talos_full"])
+    ap.add_argument("--sizes", nargs="+", type=int, default=[1, 100, 10_000, 100_000])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    print(
+        f"numpy {np.__version__}, pinocchio {pin.__version__}, python {platform.python_version()},"
+        f" {os.cpu_count()} CPUs; per-configuration times in µs, best of {args.repeat}"
+    )
+    head = (
+        f"{'robot':<11} {'joints':>6} {'N':>7} | {'pin FK':>8} {'dual FK':>8} {'ratio':>6} |"
+        f" {'pin FK+v':>8} {'dual FK+v':>9} {'ratio':>6}"
+    )
+    print(head)
+    print("-" * len(head))
+    for name in args.robots:
+        for robot, nj, n, p in bench_robot(name, args.sizes, args.repeat, args.seed):
+            print(
+                f"{robot:<11} {nj:>6} {n:>7} | {p['pin']:8.3f} {p['dual']:8.3f}"
+                f" {p['pin'] / p['dual']:6.2f} | {p['pin_v']:8.3f} {p['dual_v']:9.3f}"
+                f" {p['pin_v'] / p['dual_v']:6.2f}",
+                flush=True,
+            )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
