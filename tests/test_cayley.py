@@ -620,3 +620,26 @@ def test_bridge_single_and_batched(rng):
         cayley_from_se3([pin.SE3.Random()], 2)
     with pytest.raises(TypeError, match="DualVector"):
         se3_from_cayley(np.zeros(3), 2)
+
+
+def test_never_nan_or_inf_in_outputs():
+    """Huge coordinates give a unit dual quaternion or a clear ValueError; shadows that would
+    overflow (rotation angles near the smallest doubles) raise instead of returning inf."""
+    for real, dual in (([1e200, 0, 0], [1.0, 2.0, 3.0]), ([3e300, 3e300, 0], [1.0, 0, 0]),
+                       ([0.1, 0, 0], [1e300, 1e300, 0]), ([1e-310, 0, 0], [1.0, 0, 0])):
+        v = DualVector(np.array(real), np.array(dual))
+        for n in (1, 2, 3, 4):
+            try:
+                q = dc.cayley(v, n)
+                R = dc.cayley_tensor(v, n)
+            except ValueError as exc:
+                assert "too large" in str(exc)
+                continue
+            assert np.all(q.is_finite()) and np.all(R.is_finite())
+            assert np.all(np.abs(np.linalg.norm(q.real, axis=-1) - 1.0) < 1e-15)
+    with pytest.raises(ValueError, match="too large"):
+        dc.cayley(DualVector(np.full(3, 0.5), np.full(3, 1.7e308)), 3)
+    tiny = DualQuaternion.from_rotation_translation([1.0, 1e-310, 0, 0], [0.0, 1.0, 0.0])
+    with pytest.raises(dc.SingularBranchError, match="branch 0 works"):
+        dc.cayley_inverse(tiny, 3, 1)
+    assert np.all(dc.cayley_inverse(tiny, 3, 0).is_finite())

@@ -37,6 +37,7 @@ from .composition import cayley_compose, compose
 from .polynomials import check_order
 from .transforms import (
     _margin_from_phi,
+    _norm,
     _require_vector,
     branch_of,
     cayley,
@@ -123,7 +124,7 @@ class CaymParameterization:
     # --- the map v <-> w = v / a(Y) -------------------------------------------------------
     def _check_domain(self, v: DualVector, name: str = "v") -> None:
         if np.isfinite(self.radius):
-            r = np.linalg.norm(v.real, axis=-1)
+            r = _norm(v.real)
             out = r >= self.radius
             if np.any(out):
                 raise ValueError(
@@ -227,7 +228,7 @@ class CaymParameterization:
         """:func:`~dualkin.cayley.cayley_margin` of **w** = **v**/a (pose-angle radians), 0 outside
         the domain. Real parts only; batch-shaped."""
         v = _require_vector(v)
-        r = np.linalg.norm(v.real, axis=-1)
+        r = _norm(v.real)
         inside = r < self.radius
         r_safe = np.where(inside, r, 0.0)
         A = self.a(DualNumber._new(r_safe * r_safe, np.zeros_like(r_safe))).real
@@ -413,7 +414,7 @@ class Euler:
         return pose_quaternion(R).euler_vector()
 
     def singularity_margin(self, v: DualVector) -> np.ndarray:
-        x = np.linalg.norm(_require_vector(v).real, axis=-1)
+        x = _norm(_require_vector(v).real)
         m = np.maximum(np.rint(x / (2.0 * np.pi)), 1.0)
         return np.abs(x - 2.0 * np.pi * m)
 

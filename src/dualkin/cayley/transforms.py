@@ -167,19 +167,35 @@ def cayley(v: DualVector, n: int) -> DualQuaternion:
     """
     n = check_order(n)
     v = _require_vector(v)
-    far = np.linalg.norm(v.real, axis=-1) > 1.0
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _require_finite(_cayley(v, n), v, "cayley")
+
+
+def _require_finite(out, v: DualVector, name: str):
+    bad = ~out.is_finite()
+    if np.any(bad):
+        big = float(np.max(np.abs(np.concatenate([v.real, v.dual], -1))[bad]))
+        raise ValueError(
+            f"{name}: v is too large to evaluate in float64 (a component of size {big:.3g}"
+            f"{_format_index(bad)}; the dual part of v·v overflows)"
+        )
+    return out
+
+
+def _cayley(v: DualVector, n: int) -> DualQuaternion:
+    far = _norm(v.real) > 1.0
     if not np.any(far):
         return _cayley_polynomial(v, n).normalize()
     v_far = _select(far, v, DualVector._new(np.broadcast_to([2.0, 0.0, 0.0], v.real.shape),
                                             np.zeros_like(v.dual)))
-    Y = v_far.squared_norm()
-    P, Q = pq_normalized_power(1.0 / Y, n)
+    inv_mag = 1.0 / _magnitude_unit(v_far)[0]  # 1/|v|, no v·v (no overflow up to 1e308)
+    v_hat = v_far * inv_mag
+    P, Q = pq_normalized_power(inv_mag * inv_mag, n)
     sign = -1.0 if (n // 2) % 2 else 1.0
-    if n % 2:  # (P + Q v')u with v' = −u/|v|:  Q/|v| + (P/|v|) v
-        inv_mag = 1.0 / _magnitude_unit(v_far)[0]
-        reduced = DualQuaternion.from_parts(Q * inv_mag * sign, v_far * (P * inv_mag * sign))
-    else:  # ±(P + Q v') with v' = −v/Y
-        reduced = DualQuaternion.from_parts(P * sign, v_far * (Q / Y * (-sign)))
+    if n % 2:  # (P + Q v')u with v' = −u/|v|:  Q/|v| + P v/|v|
+        reduced = DualQuaternion.from_parts(Q * inv_mag * sign, v_hat * (P * sign))
+    else:  # ±(P + Q v') with v' = −v/Y = −(v/|v|)/|v|
+        reduced = DualQuaternion.from_parts(P * sign, v_hat * (Q * inv_mag * (-sign)))
     if not np.all(far):
         v_near = _select(far, DualVector.zeros(v.batch_shape), v)
         reduced = _select(far, reduced, _cayley_polynomial(v_near, n))
@@ -195,14 +211,15 @@ def cayley_tensor(v: DualVector, n: int) -> DualTensor:
     """
     n = check_order(n)
     v = _require_vector(v)
-    far = np.linalg.norm(v.real, axis=-1) > 1.0
+    far = _norm(v.real) > 1.0
     v_near = _select(far, DualVector.zeros(v.batch_shape), v) if np.any(far) else v
-    p, q = pq_normalized_power(v_near.squared_norm(), n)
-    V = ~v_near
-    R = DualTensor.identity(v.batch_shape) + V * (2.0 * p * q) + (V @ V) * (2.0 * q * q)
-    if not np.any(far):
-        return R
-    return _select(far, dual_tensor_from_dual_quaternion(cayley(v, n)), R)
+    with np.errstate(over="ignore", invalid="ignore"):
+        p, q = pq_normalized_power(v_near.squared_norm(), n)
+        V = ~v_near
+        R = DualTensor.identity(v.batch_shape) + V * (2.0 * p * q) + (V @ V) * (2.0 * q * q)
+    if np.any(far):
+        R = _select(far, dual_tensor_from_dual_quaternion(cayley(v, n)), R)
+    return _require_finite(R, v, "cayley_tensor")
 
 
 def cayley_half(v: DualVector) -> DualQuaternion:
@@ -231,6 +248,13 @@ def cayley_tensor_first_order(v: DualVector) -> DualTensor:
 _EZ = np.array([0.0, 0.0, 1.0])
 
 
+def _norm(x: np.ndarray) -> np.ndarray:
+    """‖x‖ over the last axis without overflow or underflow (scaled by the largest component)."""
+    m = np.max(np.abs(x), axis=-1)
+    safe = np.where(m > 0, m, 1.0)
+    return np.where(m > 0, safe * np.sqrt(np.sum((x / safe[..., None]) ** 2, axis=-1)), 0.0)
+
+
 def _magnitude_unit(a: DualVector) -> tuple[DualNumber, DualVector]:
     """(|**a**|, **u**) with **a** = |**a**| **u**, defined for every **a** (Eq. 4–6).
 
@@ -239,8 +263,8 @@ def _magnitude_unit(a: DualVector) -> tuple[DualNumber, DualVector]:
     a⁰/‖a⁰‖ + ε w × a⁰/‖a⁰‖, the member of smallest norm); **a** = 0: |**a**| = 0, **u** = e_z.
     """
     ar, ad = a.real, a.dual
-    nr = np.linalg.norm(ar, axis=-1)
-    nd = np.linalg.norm(ad, axis=-1)
+    nr = _norm(ar)
+    nd = _norm(ad)
     trans = nr == 0
     ident = trans & (nd == 0)
     safe_nr = np.where(trans, 1.0, nr)
@@ -339,7 +363,7 @@ def cayley_margin(v: DualVector, n: int) -> np.ndarray:
     """
     n = check_order(n)
     v = _require_vector(v)
-    phi = np.arctan(np.linalg.norm(v.real, axis=-1))
+    phi = np.arctan(_norm(v.real))
     return _margin_from_phi(phi, n)
 
 
@@ -357,7 +381,7 @@ def cayley_branch_margins(q, n: int) -> np.ndarray:
 
 
 def _branch_margins(qc: DualQuaternion, n: int) -> np.ndarray:
-    theta = np.arctan2(np.linalg.norm(qc.real[..., 1:], axis=-1), qc.real[..., 0])
+    theta = np.arctan2(_norm(qc.real[..., 1:]), qc.real[..., 0])
     k = np.arange(n)
     return _margin_from_phi(_pose_phi(theta[..., None], n, k), n)
 
@@ -386,7 +410,7 @@ def branch_of(v: DualVector, n: int) -> np.ndarray:
     """
     n = check_order(n)
     v = _require_vector(v)
-    phi = np.arctan(np.linalg.norm(v.real, axis=-1))
+    phi = np.arctan(_norm(v.real))
     j = np.minimum(np.floor(2.0 * n * phi / np.pi).astype(np.int64), n - 1)
     return np.where(j % 2 == 0, j // 2, n - 1 - (j - 1) // 2)
 
@@ -442,7 +466,8 @@ def cayley_inverse(q, n: int, branch=0) -> DualVector:
     b = check_branch(branch, n, qc.batch_shape)
     if isinstance(b, str):
         b = _best_branch(qc, n)
-    v, singular = _branch_coordinates(qc, n, b)
+    with np.errstate(over="ignore", invalid="ignore"):
+        v, singular = _branch_coordinates(qc, n, b)
     bad = singular | ~v.is_finite()
     if np.any(bad):
         _raise_singular(qc, n, b, bad)
@@ -453,7 +478,7 @@ def _raise_singular(qc: DualQuaternion, n: int, k: np.ndarray, bad: np.ndarray):
     idx = tuple(np.argwhere(bad)[0]) if bad.ndim else ()
     kk = int(k[idx])
     w = float(qc.real[idx + (0,)])
-    alpha = 2.0 * float(np.arctan2(np.linalg.norm(qc.real[idx + (slice(1, None),)]), w))
+    alpha = 2.0 * float(np.arctan2(_norm(qc.real[idx + (slice(1, None),)]), w))
     where = _format_index(bad)
     if n == 1:
         raise SingularBranchError(
@@ -483,7 +508,8 @@ def cayley_branches(q, n: int) -> DualVector:
         np.broadcast_to(qc.dual[..., None, :], qc.batch_shape + (n, 4)),
     )
     kb = np.broadcast_to(k, qb.batch_shape)
-    v, singular = _branch_coordinates(qb, n, kb)
+    with np.errstate(over="ignore", invalid="ignore"):
+        v, singular = _branch_coordinates(qb, n, kb)
     bad = singular | ~v.is_finite()
     if np.any(bad):
         _raise_singular(qb, n, kb, bad)
