@@ -39,7 +39,34 @@ def best_time(fn, repeat: int, number: int) -> float:
     return best
 
 
-def bench_robot(name: str, sizes, repeat: int, seed: int):
+def callables(dm, model, data, Q, V, backend: str):
+    """The four timed functions for one batch (N = 1: the single configuration itself)."""
+    if Q.shape[0] == 1:
+        q1, v1 = Q[0], V[0]
+        return {
+            "dual": lambda: dm.forward_kinematics(q1, backend=backend),
+            "pin": lambda: pin.forwardKinematics(model, data, q1),
+            "dual_v": lambda: dm.forward_kinematics(q1, v1, backend=backend),
+            "pin_v": lambda: pin.forwardKinematics(model, data, q1, v1),
+        }
+
+    def pin_fk():
+        for q in Q:
+            pin.forwardKinematics(model, data, q)
+
+    def pin_v():
+        for q, v in zip(Q, V):
+            pin.forwardKinematics(model, data, q, v)
+
+    return {
+        "dual": lambda: dm.forward_kinematics(Q, backend=backend),
+        "pin": pin_fk,
+        "dual_v": lambda: dm.forward_kinematics(Q, V, backend=backend),
+        "pin_v": pin_v,
+    }
+
+
+def bench_robot(name: str, sizes, repeat: int, seed: int, backend: str = "numpy"):
     model = load(name, geometry=False).model
     data = model.createData()
     dm = DualModel(model, name)
@@ -47,46 +74,14 @@ def bench_robot(name: str, sizes, repeat: int, seed: int):
     for n in sizes:
         Q = random_configurations(model, n, rng=seed)
         V = random_velocities(model, n, rng=seed + 1)
-        if n == 1:
-            Q1, V1 = Q[0], V[0]
-
-            def dual():
-                dm.forward_kinematics(Q1)
-
-            def dual_v():
-                dm.forward_kinematics(Q1, V1)
-
-            def pin_fk():
-                pin.forwardKinematics(model, data, Q1)
-
-            def pin_v():
-                pin.forwardKinematics(model, data, Q1, V1)
-
-            number = 2000
-        else:
-
-            def dual():
-                dm.forward_kinematics(Q)
-
-            def dual_v():
-                dm.forward_kinematics(Q, V)
-
-            def pin_fk():
-                for q in Q:
-                    pin.forwardKinematics(model, data, q)
-
-            def pin_v():
-                for q, v in zip(Q, V):
-                    pin.forwardKinematics(model, data, q, v)
-
-            number = max(1, 20_000 // n)
-        dual(), pin_fk()  # warm up (allocations, caches)
-        t = {"dual": np.inf, "pin": np.inf, "dual_v": np.inf, "pin_v": np.inf}
+        fns = callables(dm, model, data, Q, V, backend)
+        number = 2000 if n == 1 else max(1, 20_000 // n)
+        for fn in fns.values():  # warm up (allocations, caches, compiled kernels)
+            fn()
+        t = dict.fromkeys(fns, np.inf)
         for _ in range(repeat):  # interleaved: both sides see the same machine state
-            t["dual"] = min(t["dual"], best_time(dual, 1, number))
-            t["pin"] = min(t["pin"], best_time(pin_fk, 1, number))
-            t["dual_v"] = min(t["dual_v"], best_time(dual_v, 1, number))
-            t["pin_v"] = min(t["pin_v"], best_time(pin_v, 1, number))
+            for key, fn in fns.items():
+                t[key] = min(t[key], best_time(fn, 1, number))
         per = {k: v / n * 1e6 for k, v in t.items()}
         rows.append((name, model.njoints - 1, n, per))
     return rows
@@ -98,10 +93,17 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes", nargs="+", type=int, default=[1, 100, 10_000, 100_000])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--backend",
+        default="numpy",
+        choices=["numpy", "numba", "auto"],
+        help="DualModel.forward_kinematics backend (default: numpy, the reference)",
+    )
     args = ap.parse_args(argv)
     print(
         f"numpy {np.__version__}, pinocchio {pin.__version__}, python {platform.python_version()},"
-        f" {os.cpu_count()} CPUs; per-configuration times in µs, best of {args.repeat}"
+        f" {os.cpu_count()} CPUs, backend {args.backend}; per-configuration times in µs,"
+        f" best of {args.repeat}"
     )
     head = (
         f"{'robot':<11} {'joints':>6} {'N':>7} | {'pin FK':>8} {'dual FK':>8} {'ratio':>6} |"
@@ -110,7 +112,7 @@ def main(argv=None) -> int:
     print(head)
     print("-" * len(head))
     for name in args.robots:
-        for robot, nj, n, p in bench_robot(name, args.sizes, args.repeat, args.seed):
+        for robot, nj, n, p in bench_robot(name, args.sizes, args.repeat, args.seed, args.backend):
             print(
                 f"{robot:<11} {nj:>6} {n:>7} | {p['pin']:8.3f} {p['dual']:8.3f}"
                 f" {p['pin'] / p['dual']:6.2f} | {p['pin_v']:8.3f} {p['dual_v']:9.3f}"

@@ -261,9 +261,8 @@ def forward_kinematics(
     plan = _plan(dm)
     qT = np.ascontiguousarray(q.reshape(n, dm.nq).T)
     vT = None if v is None else np.ascontiguousarray(v.reshape(n, dm.nv).T)
-    coefs, gvel, theta = _coefficients(dm, plan, qT, n, with_velocity=vT is not None)
-    buf = _run(dm, plan, coefs, gvel, qT, vT, n, chunk)
-    return KinematicsResult(dm, batch, q, v, buf[0], buf[1], coefs, theta)
+    buf = _run(dm, plan, qT, vT, n, chunk)
+    return KinematicsResult(dm, batch, q, v, buf[0], buf[1], _LazyCoefficients(dm, qT), None)
 
 
 def _coefficients(dm: DualModel, plan: _Plan, qT: np.ndarray, n: int, with_velocity: bool):
@@ -450,8 +449,13 @@ def _ellipsoid_rotation(ca, sa, cb, sb, cg, sg):
     )
 
 
-def _run(dm, plan: _Plan, coefs, gvel, qT, vT, n, chunk):
-    """The loop over nodes (inside a loop over batch chunks)."""
+def _run(dm, plan: _Plan, qT, vT, n, chunk):
+    """The loop over nodes, inside a loop over batch chunks.
+
+    Per chunk the coefficients are computed first (:func:`_coefficients` on the chunk's
+    columns, so that they are still in cache), then every node in topological order:
+    oMᵢ = W @ (c ⊗ oM_parent) and, with velocities, vᵢ = G @ [g ⊗ v_parent; q̇].
+    """
     nn = dm.n_nodes
     buf = np.empty((nn, 8, n))
     buf[0] = 0.0
@@ -460,13 +464,7 @@ def _run(dm, plan: _Plan, coefs, gvel, qT, vT, n, chunk):
     if vT is not None:
         tw = np.empty((nn, 6, n))
         tw[0] = 0.0
-        sq = {}  # generic nodes: S(q) q̇ over the whole batch
-        for i, _p, _k, _W, _L, G, _iv, _kind in plan.steps:
-            if G is None:
-                S = motion_subspace(dm, i, qT, n)
-                iv = int(dm.nodes_idx_v[i])
-                nv = S.shape[1]
-                sq[i] = np.einsum("ikn,kn->in", S, vT[iv : iv + nv]) if nv else np.zeros((6, n))
+    generic = [i for i, _p, _k, _W, _L, G, _iv, _kind in plan.steps if G is None]
     cmax = min(chunk, n) if n else 1
     ws = np.empty(8 * plan.kmax * cmax)
     wv = np.empty(plan.kvmax * cmax) if vT is not None else None
@@ -476,8 +474,18 @@ def _run(dm, plan: _Plan, coefs, gvel, qT, vT, n, chunk):
     for a in range(0, n, chunk):
         b = min(a + chunk, n)
         nb = b - a
+        qc = qT[:, a:b]
+        coefs, gvel, _ = _coefficients(dm, plan, qc, nb, with_velocity=tw is not None)
+        if tw is not None:
+            vc = vT[:, a:b]
+            sq = {}  # generic nodes: S(q) q̇
+            for i in generic:
+                S = motion_subspace(dm, i, qc, nb)
+                iv = int(dm.nodes_idx_v[i])
+                nv = S.shape[1]
+                sq[i] = np.einsum("ikn,kn->in", S, vc[iv : iv + nv]) if nv else np.zeros((6, nb))
         for i, p, k, W, L, G, iv, _kind in steps:
-            c = coefs[i][:, a:b]
+            c = coefs[i]
             out = buf[i, :, a:b]
             if p == 0:
                 matmul(L, c, out=out)
@@ -490,21 +498,36 @@ def _run(dm, plan: _Plan, coefs, gvel, qT, vT, n, chunk):
             tout = tw[i, :, a:b]
             if G is not None:
                 if p == 0:
-                    multiply(dm.nodes_screw[i][:, None], vT[iv, a:b], out=tout)
+                    multiply(dm.nodes_screw[i][:, None], vc[iv], out=tout)
                 else:
-                    g = gvel[i][:, a:b]
+                    g = gvel[i]
                     kg = g.shape[0]
                     Xv = wv[: (6 * kg + 1) * nb].reshape(6 * kg + 1, nb)
                     multiply(g[:, None, :], tw[p, :, a:b], out=Xv[: 6 * kg].reshape(kg, 6, nb))
-                    Xv[6 * kg] = vT[iv, a:b]
+                    Xv[6 * kg] = vc[iv]
                     matmul(G, Xv, out=tout)
             else:
                 if p == 0:
-                    tout[...] = sq[i][:, a:b]
+                    tout[...] = sq[i]
                 else:
                     local = L @ c
-                    tout[...] = act_inverse_rows(local, tw[p, :, a:b]) + sq[i][:, a:b]
+                    tout[...] = act_inverse_rows(local, tw[p, :, a:b]) + sq[i]
     return buf, tw
+
+
+class _LazyCoefficients:
+    """``coefs[k]`` over the whole batch (for ``parent_placements``), computed on first use."""
+
+    def __init__(self, dm, qT):
+        self._dm = dm
+        self._qT = qT
+        self._coefs = None
+
+    def __getitem__(self, k):
+        if self._coefs is None:
+            dm = self._dm
+            self._coefs = _coefficients(dm, _plan(dm), self._qT, self._qT.shape[1], False)[0]
+        return self._coefs[k]
 
 
 # --- twist actions on components-first arrays ------------------------------------------------
