@@ -192,6 +192,12 @@ class _Plan:
         self.revolute_in_angle = np.flatnonzero(kind[an] == JointKind.REVOLUTE)
         self.helical_in_angle = np.flatnonzero(kind[an] == JointKind.HELICAL)
         self.helical_half_pitch = 0.5 * dm.nodes_pitch[an][self.helical_in_angle][:, None]
+        # (node, row) pairs as Python ints: no numpy scalars or enums in the per-call loops
+        self.revolute_pairs = [(int(an[r]), int(r)) for r in self.revolute_in_angle]
+        self.helical_pairs = [(int(an[r]), int(r)) for r in self.helical_in_angle]
+        self.prismatic_pairs = [(int(k), r) for r, k in enumerate(pn)]
+        grouped = set(int(k) for k in an) | set(int(k) for k in pn)
+        self.generic_nodes = [k for k in range(1, dm.n_nodes) if k not in grouped]
         self.steps = []
         kmax = 1
         kvmax = 1
@@ -215,6 +221,7 @@ class _Plan:
             )
         self.kmax = kmax
         self.kvmax = kvmax
+        self.generic_velocity_nodes = [st[0] for st in self.steps if st[5] is None]
 
 
 def _plan(dm: DualModel) -> _Plan:
@@ -287,28 +294,29 @@ def _coefficients(dm: DualModel, plan: _Plan, qT: np.ndarray, n: int, with_veloc
         cs = np.empty((na, 2, n))
         np.subtract(w, 1.0, out=cs[:, 0])
         np.multiply(t, w, out=cs[:, 1])
-        for r in plan.revolute_in_angle:
-            coefs[int(plan.angle_nodes[r])] = cs[r]
-        if plan.helical_in_angle.size:
+        for k, r in plan.revolute_pairs:
+            coefs[k] = cs[r]
+        if plan.helical_pairs:
             h = plan.helical_in_angle
             tau = plan.helical_half_pitch * theta[h]
             c, s = cs[h, 0], cs[h, 1]
             hel = np.stack([c, s, tau * c, -tau * s], axis=1)
-            for j, r in enumerate(h):
-                coefs[int(plan.angle_nodes[r])] = hel[j]
+            for j, (k, _r) in enumerate(plan.helical_pairs):
+                coefs[k] = hel[j]
         if with_velocity:
             c, s = cs[:, 0], cs[:, 1]
-            g = np.empty((na, 5, n))
+            g = np.empty((na, 5 if plan.helical_pairs else 3, n))
             g[:, 0] = 1.0
             np.subtract(c * c, s * s, out=g[:, 1])
             np.multiply(2.0 * c, s, out=g[:, 2])
-            if plan.helical_in_angle.size:
+            if plan.helical_pairs:
                 h = plan.helical_in_angle
                 g[h, 3] = theta[h] * g[h, 1]
                 g[h, 4] = theta[h] * g[h, 2]
-            for r, k in enumerate(plan.angle_nodes):
-                k = int(k)
-                gvel[k] = g[r, :5] if dm.nodes_kind[k] == JointKind.HELICAL else g[r, :3]
+            for k, r in plan.revolute_pairs:
+                gvel[k] = g[r, :3]
+            for k, r in plan.helical_pairs:
+                gvel[k] = g[r]
     npr = plan.prismatic_nodes.size
     if npr:
         x = qT[plan.prismatic_q]
@@ -317,12 +325,11 @@ def _coefficients(dm: DualModel, plan: _Plan, qT: np.ndarray, n: int, with_veloc
         cx = np.empty((npr, 2, n))
         cx[:, 0] = 1.0
         cx[:, 1] = x
-        for r, k in enumerate(plan.prismatic_nodes):
-            coefs[int(k)] = cx[r]
-            gvel[int(k)] = cx[r]
-    for k in range(1, dm.n_nodes):
-        if coefs[k] is None:
-            coefs[k] = local_coefficients(dm, k, qT, n)
+        for k, r in plan.prismatic_pairs:
+            coefs[k] = cx[r]
+            gvel[k] = cx[r]
+    for k in plan.generic_nodes:
+        coefs[k] = local_coefficients(dm, k, qT, n)
     return coefs, gvel, theta
 
 
@@ -464,7 +471,7 @@ def _run(dm, plan: _Plan, qT, vT, n, chunk):
     if vT is not None:
         tw = np.empty((nn, 6, n))
         tw[0] = 0.0
-    generic = [i for i, _p, _k, _W, _L, G, _iv, _kind in plan.steps if G is None]
+    generic = plan.generic_velocity_nodes
     cmax = min(chunk, n) if n else 1
     ws = np.empty(8 * plan.kmax * cmax)
     wv = np.empty(plan.kvmax * cmax) if vT is not None else None
