@@ -20,8 +20,10 @@ M_j(q) = Σ c_m(q) E_m of constant dual quaternions (:func:`dualkin.bridge.model
 so oMᵢ = oM_parent ⊗ P ⊗ M_j is a single product of the precomputed 8×8k matrix
 [R(P⊗E_1) … R(P⊗E_k)] with the coefficients times the parent's dual quaternion. A revolute
 joint's coefficients are (cos θ/2, sin θ/2), obtained from one vectorised ``tan(θ/4)``
-as the Cayley map (1 − t² + 2t u)/(1 + t²) of the Rodrigues–Cayley vector t u (paper
-Eq. (39): cay(σ) = (1 + σ)²/N with σ = tan(α/4) u). The LOCAL twist recursion
+as the Cayley map (1 − t² + 2t u)/(1 + t²) of the modified Rodrigues vector t u (paper
+Eq. (35) cay(σ) = (1 + σ)²/(1 + |σ|²) with σ = tan(α/4) u, Eq. (38)); numpy's float64
+``tan`` is vectorised here (≈ 3 ns), its ``sin``/``cos`` are not (≈ 22 ns). The LOCAL
+twist recursion
 vᵢ = Δ(ᵖMᵢ)ᵀ v_parent + S q̇ (Pinocchio's ``liMi.actInv(v[parent]) + jdata.v``) is
 linear in (1, cos θ, sin θ) likewise. Python loops run over nodes only (and over chunks
 of the batch that keep the working set in cache); every batch is vectorised.

@@ -66,7 +66,7 @@ class JointKind(IntEnum):
     * ``REVOLUTE``: RX/RY/RZ, RevoluteUnaligned, and the unbounded RUBX/RUBY/RUBZ and
       RevoluteUnboundedUnaligned (flag ``unbounded``: nq = 2, q = (cos θ, sin θ),
       θ = atan2(sin, cos)). M = rotation about u by θ, S = (u, 0). Local dual
-      quaternion cos(θ/2) + sin(θ/2) u, evaluated as the Cayley map (1 + σ)²/(1 + σ²) of
+      quaternion cos(θ/2) + sin(θ/2) u, evaluated as the Cayley map (1 + σ)²/(1 + |σ|²) (Eq. 35) of
       σ = tan(θ/4) u (exact for every θ, one vectorised ``tan`` per joint).
     * ``PRISMATIC``: PX/PY/PZ, PrismaticUnaligned. M = translation x u, S = (0, u).
     * ``HELICAL``: HX/HY/HZ, HelicalUnaligned with ``pitch`` h: rotation θ about u and
