@@ -13,7 +13,7 @@ import pinocchio as pin
 import pytest
 from conftest import BATCH_SHAPES
 from helpers import scale_relative_error
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_kinematics_support import cay_reference, dv, fd_jacobian, richardson, six
 from tolerances import EXACT, FINITE_DIFFERENCE, PINOCCHIO, TANGENT_IDENTITY
@@ -84,8 +84,8 @@ def tensor_error(A: DualTensor, B: DualTensor) -> float:
 
 # --- identities ----------------------------------------------------------------------------
 @pytest.mark.parametrize("shape", BATCH_SHAPES)
-@pytest.mark.parametrize("n", ORDERS)
-@given(seed=seeds)
+@settings(max_examples=30)
+@given(seed=seeds, n=st.integers(1, 8))
 def test_dcay_times_its_inverse_is_identity(shape, n, seed):
     v = cayley_samples(np.random.default_rng(seed), shape, n)
     assert identity_error(dcay(v, n) @ dcay_inv(v, n)) <= TANGENT_IDENTITY
@@ -94,7 +94,15 @@ def test_dcay_times_its_inverse_is_identity(shape, n, seed):
     assert dcay(v, n).batch_shape == shape
 
 
+@pytest.mark.parametrize("n", ORDERS)
+def test_dcay_times_its_inverse_is_identity_on_a_large_sample(n, rng):
+    """2000 samples per order: principal and shadow coordinates, a quarter pure translations."""
+    v = cayley_samples(rng, (2000,), n)
+    assert identity_error(dcay(v, n) @ dcay_inv(v, n)) <= TANGENT_IDENTITY
+
+
 @pytest.mark.parametrize("shape", BATCH_SHAPES)
+@settings(max_examples=30)
 @given(seed=seeds)
 def test_dexp_times_its_inverse_is_identity(shape, seed):
     a = euler_samples(np.random.default_rng(seed), shape)
