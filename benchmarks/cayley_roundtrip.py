@@ -17,7 +17,7 @@ Columns (errors are max over all poses and, unless stated, all n branches):
   margin = ``cayley_margin(v, n)`` (pose-angle radians to the chart's singular set). A float64
   **v** pins the pose only to ≈ ε·κ (near the pole ‖v‖ ≈ 2n/margin; near the shadows' α → 0
   degeneracy the dual part ≈ 1/margin), so this is the meaningful bound; ``pose raw`` is
-  the unnormalised maximum.
+  the unnormalised maximum (``pose raw (random)``: over the random poses only).
 * ``coord vs truth/κ`` (and ``raw``): relative error max|Δv|/max|v| (six components) of cayley_inverse
   against a 60-digit evaluation of tan((θ + kπ)/n) **q**/sin θ from the same float pose
   (mpmath, dual part by the complex step), all branches, all edge poses and 500 random
@@ -152,7 +152,8 @@ def table(pose_count: int, orders: int, seed: int = 20261214):
             pose_auto = pose_error(dc.cayley(v_auto, 1), q_all[ok1]).max()
         else:
             pose_auto = pose_error(dc.cayley(v_auto, n), q_all).max()
-        pose_norm = pose_raw = rt_norm = rt_raw = coord_truth = coord_truth_norm = 0.0
+        pose_norm = pose_raw = pose_raw_random = rt_norm = rt_raw = 0.0
+        coord_truth = coord_truth_norm = 0.0
         for k in range(n):
             margins = dc.cayley_branch_margins(q_all, n)[:, k]
             ok = margins > 0
@@ -169,6 +170,7 @@ def table(pose_count: int, orders: int, seed: int = 20261214):
             e = pose_error(q2, qk)
             pose_norm = max(pose_norm, float(np.max(e / kappa)))
             pose_raw = max(pose_raw, float(np.max(e)))
+            pose_raw_random = max(pose_raw_random, float(np.max(e[np.nonzero(ok)[0] < pose_count])))
             interior = ~boundary[ok]
             v2 = dc.cayley_inverse(q2[interior], n, k)
             c = rel_error(v2, v[interior])
@@ -193,7 +195,8 @@ def table(pose_count: int, orders: int, seed: int = 20261214):
                 err = np.max(np.abs(g[j] - ref)) / max(np.max(np.abs(ref)), 1e-300)
                 coord_truth = max(coord_truth, float(err))
                 coord_truth_norm = max(coord_truth_norm, float(err / kappa[j]))
-        rows.append((n, pose_auto, pose_norm, pose_raw, coord_truth_norm, coord_truth, rt_norm, rt_raw,
+        rows.append((n, pose_auto, pose_norm, pose_raw, pose_raw_random, coord_truth_norm, coord_truth,
+                     rt_norm, rt_raw,
                      time.perf_counter() - t0))
     return rows, q_rand.batch_shape[0], q_edge.batch_shape[0], n_truth_random
 
@@ -206,13 +209,37 @@ def main():
     rows, n_rand, n_edge, n_truth = table(args.poses, args.orders)
     print(f"Cayley-n round trips: {n_rand} random poses + {n_edge} edge poses, all branches"
           f" (truth: edge + {n_truth} random)")
-    head = ("| n | pose auto | pose/κ | pose raw | coord vs truth/κ | coord vs truth raw |"
-            " coord rt/κ | coord rt raw (random) | s |")
+    head = ("| n | pose auto | pose/κ | pose raw | pose raw (random) | coord vs truth/κ |"
+            " coord vs truth raw | coord rt/κ | coord rt raw (random) | s |")
     print(head)
-    print("|" + "---|" * 9)
-    for n, pa, pn, pr, ctn, ct, rn, rr, sec in rows:
-        print(f"| {n} | {pa:.1e} | {pn:.1e} | {pr:.1e} | {ctn:.1e} | {ct:.1e} | {rn:.1e} |"
-              f" {rr:.1e} | {sec:.1f} |")
+    print("|" + "---|" * 10)
+    for n, pa, pn, pr, prr, ctn, ct, rn, rr, sec in rows:
+        print(f"| {n} | {pa:.1e} | {pn:.1e} | {pr:.1e} | {prr:.1e} | {ctn:.1e} | {ct:.1e} |"
+              f" {rn:.1e} | {rr:.1e} | {sec:.1f} |")
+    print()
+    print("n → ∞: normal dual Rodrigues (a = 2n) at fixed v (100 random v, |v| ~ 1.7) vs exp")
+    print("| n | max error of q̂_n(v) vs exp(½v) | max error of R_n(v) vs exp(ṽ) | ratio to previous n |")
+    print("|---|---|---|---|")
+    for n, eq, eR, ratio in limit_rows():
+        print(f"| {n} | {eq:.2e} | {eR:.2e} | {ratio} |")
+
+
+def limit_rows():
+    from dualkin.algebra import DualTensor
+
+    rng = np.random.default_rng(7)
+    v = DualVector(rng.normal(size=(100, 3)), rng.normal(size=(100, 3)))
+    ref_q = DualQuaternion.exp(v * 0.5)
+    ref_R = DualTensor.exp(v)
+    out, prev = [], None
+    for n in (4, 8, 16, 32, 64, 128, 256, 1024):
+        p = dc.NormalRodrigues(n)
+        eq = float(np.max(pose_error(p.to_dual_quaternion(v), ref_q)))
+        R = p.to_dual_tensor(v)
+        eR = float(max(np.max(np.abs(R.real - ref_R.real)), np.max(np.abs(R.dual - ref_R.dual))))
+        out.append((n, eq, eR, "—" if prev is None else f"{prev / eq:.2f}"))
+        prev = eq
+    return out
 
 
 if __name__ == "__main__":
