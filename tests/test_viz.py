@@ -1,8 +1,10 @@
 """dualkin.viz without a browser: geometry, overlays, robots and animations on the fake
-visualizer, the static-HTML reader, and the meshcat server lifecycle."""
+visualizer, joint trajectories, the dual scene (batched dual FK, screws, twists, Cayley-n
+integration) against Pinocchio, the static-HTML reader, the meshcat server lifecycle."""
 
 from __future__ import annotations
 
+import importlib
 import os
 import signal
 import socket
@@ -10,58 +12,34 @@ import subprocess
 import sys
 import textwrap
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
+from tolerances import (
+    VIZ_ANIMATION,
+    VIZ_CAYLEY_INTEGRATION,
+    VIZ_EXACT,
+    VIZ_FLOAT32,
+    VIZ_PARENT_DEATH_GRACE,
+    VIZ_TRAJECTORY_FD,
+)
+from viz_helpers import SRC, env_with_src, pid_alive, wait_dead
 
 pytest.importorskip("meshcat")
 pin = pytest.importorskip("pinocchio")
 erd = pytest.importorskip("example_robot_data")
 
 from dualkin import viz  # noqa: E402
+from dualkin.robots import load  # noqa: E402
 from dualkin.viz import geometry as G  # noqa: E402
 from dualkin.viz.testing import FakeVisualizer  # noqa: E402
 
-SRC = Path(__file__).resolve().parents[1] / "src"
-
-# --- tolerances of this file (one place) -------------------------------------------------
-#: transforms passed through unchanged (float64 lists)
-VIZ_EXACT = 1e-12
-#: 4x4 rebuilt from an animation's position + quaternion keys
-VIZ_ANIMATION = 1e-9
-#: mesh vertices, which meshcat packs as float32
-VIZ_FLOAT32 = 1e-5
-#: seconds a server child may take to notice that its parent died (watchdog period 0.5 s)
-PARENT_DEATH_GRACE = 10.0
-
-
-def env_with_src() -> dict:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(SRC) + os.pathsep + env.get("PYTHONPATH", "")
-    return env
+PARENT_DEATH_GRACE = VIZ_PARENT_DEATH_GRACE
 
 
 def run_py(code: str, timeout: float = 60) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
                           text=True, timeout=timeout, env=env_with_src())
-
-
-def pid_alive(pid: int) -> bool:
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().split(") ", 1)[1].split()[0] != "Z"
-    except (FileNotFoundError, ProcessLookupError, IndexError):
-        return False
-
-
-def wait_dead(pid: int, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if not pid_alive(pid):
-            return True
-        time.sleep(0.05)
-    return not pid_alive(pid)
 
 
 @pytest.fixture(scope="module")
@@ -511,37 +489,15 @@ def test_render_png_without_chromium_names_the_package(tmp_path):
         viz.render_png_cli(html, tmp_path / "s.png", executable="/nonexistent/chromium")
 
 
-def test_view_offline(panda, panda_fk, tmp_path):
-    with viz.view(panda.model, panda.visual_model, panda_fk, animate=True, n=5,
-                  html=tmp_path / "v.html") as vw:
-        assert vw.url is None
-        cmds = viz.read_scene_commands((tmp_path / "v.html").read_text())
-        anim = viz.scene_animation(cmds)
-        assert all(len(a.frames) == 5 for a in anim.values())
-        assert f"{OV}/ee" in anim and "ee_path" in vw.overlay_names
-        screws = [n for n in vw.overlay_names if n.startswith("screw_axes/")]
-        assert len(screws) == 9                       # 7 revolute + 2 prismatic finger joints
-    with pytest.raises(RuntimeError, match="closed"):
-        vw.draw_line("x", [0, 0, 0], [1, 0, 0])
-    q = pin.randomConfiguration(panda.model)
-    fake = FakeVisualizer()
-    vw = viz.view(panda.model, panda.visual_model, panda_fk, q, ghost_q=q * 0,
-                  viewer=viz.Viewer(viewer=fake), screw_axes=False)
-    assert fake.animation is None and vw.overlay_names == ["ee"]
-    tcp = viz.frame_placements(panda.model, panda_fk(q)[0], "panda_hand_tcp")
-    assert np.allclose(fake.transforms[f"{OV}/ee"], tcp, atol=VIZ_EXACT)
-    assert set(vw.robots) == {"robot", "ghost"}
-    assert "/Cameras/default/rotated/<object>" in fake.properties
-    with pytest.raises(ValueError, match="nq"):
-        viz.view(panda.model, panda.visual_model, panda_fk, q[:3], viewer=vw)
-
-
 def test_sweep_respects_limits_and_frames(panda, panda_fk):
     model = panda.model
     Q = viz.sweep(model, n=12, amplitude=2.0)
     assert Q.shape == (12, model.nq)
     assert np.all(Q >= model.lowerPositionLimit) and np.all(Q <= model.upperPositionLimit)
     assert np.all(np.ptp(Q, axis=0) > 0)                       # every joint moves
+    # frame 0 is q0, clipped into the limits (panda's neutral has q4 = 0 > upper -0.0698)
+    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+    assert np.array_equal(Q[0], np.clip(pin.neutral(model), lo, hi))
     oMi = panda_fk(Q)
     fid = viz.default_ee_frame(model)
     assert model.frames[fid].name == "panda_hand_tcp"
@@ -550,6 +506,372 @@ def test_sweep_respects_limits_and_frames(panda, panda_fk):
     for t in (0, 7):
         pin.framesForwardKinematics(model, data, Q[t])
         assert np.allclose(oMf[t], data.oMf[fid].homogeneous, atol=VIZ_EXACT)
+
+
+# --- joint trajectories ----------------------------------------------------------------------
+def fd_velocity(model, traj, t, h=1e-5):
+    """Central difference of q(t) on the configuration manifold (Pinocchio's difference)."""
+    return np.array([pin.difference(model, traj.q(s - h), traj.q(s + h)) / (2 * h) for s in t])
+
+
+@pytest.mark.parametrize("name", ["panda", "floating", "all_joints"])
+def test_trajectories_velocity_is_the_derivative(name):
+    model = load(name, geometry=False).model
+    sweep = viz.SmoothSweep(model, n=16, fps=8, amplitude=0.7)
+    keys = viz.KeyframeTrajectory(model, sweep.configurations[::3], fps=4)
+    for traj in (sweep, keys):
+        # away from the knots (the spline is C1, not C2, there)
+        t = traj.times[:-1] + 0.37 / traj.fps
+        assert np.abs(fd_velocity(model, traj, t) - traj.v(t)).max() < VIZ_TRAJECTORY_FD
+        Qk = traj.q(traj.times)
+        assert max(np.abs(pin.difference(model, a, b)).max()
+                   for a, b in zip(Qk, traj.configurations)) < VIZ_EXACT
+    # the spline's velocity is continuous at the key frames
+    kn = keys.times[1:-1]
+    assert np.abs(keys.v(kn - 1e-9) - keys.v(kn + 1e-9)).max() < 1e-6
+    # the sweep's loop closes: one more frame would be frame 0
+    assert np.abs(pin.difference(model, sweep._q(sweep.period), sweep.q0)).max() < VIZ_EXACT
+
+
+def test_trajectory_input_errors(panda):
+    model = panda.model
+    with pytest.raises(ValueError, match=r"\(K, nq = 9\)"):
+        viz.KeyframeTrajectory(model, np.zeros((4, 3)))
+    with pytest.raises(ValueError, match="at least 2"):
+        viz.KeyframeTrajectory(model, np.zeros((1, 9)))
+    with pytest.raises(ValueError, match="NaN"):
+        viz.KeyframeTrajectory(model, np.full((3, 9), np.nan))
+    with pytest.raises(ValueError, match="fps"):
+        viz.SmoothSweep(model, fps=0)
+    with pytest.raises(ValueError, match="times must lie"):
+        viz.SmoothSweep(model, n=4).q(10.0)
+    assert isinstance(viz.as_trajectory(model, np.zeros((3, 9))), viz.KeyframeTrajectory)
+    assert isinstance(viz.as_trajectory(model, None), viz.SmoothSweep)
+
+
+# --- the dual scene against Pinocchio --------------------------------------------------------------
+@pytest.fixture(scope="module")
+def panda_robot():
+    return load("panda")
+
+
+@pytest.fixture(scope="module")
+def animated_scene(panda_robot):
+    return viz.compute_scene(panda_robot, animate=True, n=12, fps=20)
+
+
+@pytest.fixture(scope="module")
+def static_scene(panda_robot):
+    rng = np.random.default_rng(7)
+    q = pin.randomConfiguration(panda_robot.model)
+    return viz.compute_scene(panda_robot, q, v=rng.normal(size=9))
+
+
+def pinocchio_frames(model, Q, V, fid):
+    """(oMi (K, nj, 4, 4), oMf (K, 4, 4), WORLD frame velocity (K, 6) [v, ω]) from Pinocchio."""
+    data = model.createData()
+    oMi, oMf, vel = [], [], []
+    for q, v in zip(Q, V):
+        pin.forwardKinematics(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        oMi.append([M.homogeneous for M in data.oMi])
+        oMf.append(data.oMf[fid].homogeneous)
+        vel.append(pin.getFrameVelocity(model, data, fid, pin.WORLD).vector)
+    return np.array(oMi), np.array(oMf), np.array(vel)
+
+
+@pytest.mark.parametrize("which", ["static", "animated"])
+def test_scene_placements_and_twists_equal_pinocchio(which, static_scene, animated_scene):
+    sc = static_scene if which == "static" else animated_scene
+    oMi, oMf, vel = pinocchio_frames(sc.model, sc.q, sc.v, sc.ee_frame)
+    assert sc.ee_name == "panda_hand_tcp"
+    assert np.abs(sc.joint_placements - oMi).max() < VIZ_EXACT
+    assert np.abs(sc.ee_placements - oMf).max() < VIZ_EXACT
+    assert np.abs(sc.ghost_placements - oMi).max() < VIZ_EXACT
+    assert np.abs(sc.ee_velocity - vel[:, :3]).max() < VIZ_EXACT * 10
+    assert np.abs(sc.ee_omega - vel[:, 3:]).max() < VIZ_EXACT * 10
+    assert sc.errors["dual_fk_vs_pinocchio"] < VIZ_EXACT
+
+
+def test_scene_screws_equal_pinocchio(static_scene):
+    sc = static_scene
+    # joint screw axes: Pinocchio's joint motion subspaces at the same placements
+    ref = viz.joint_screw_axes(sc.model, sc.ghost_placements[0])
+    assert [a.joint for a in sc.joint_axes] == [r[0] for r in ref]
+    for ax, (i, point, u, pitch) in zip(sc.joint_axes, ref):
+        M = sc.ghost_placements[0, i]
+        assert np.allclose(M[:3, :3] @ ax.local_direction, u, atol=VIZ_EXACT)
+        assert np.allclose(ax.direction, u, atol=VIZ_EXACT)
+        world_point = M[:3, :3] @ ax.local_point + M[:3, 3]
+        assert np.linalg.norm(np.cross(world_point - point, u)) < VIZ_EXACT * 10  # same line
+        assert ax.pitch == pitch or abs(ax.pitch - pitch) < VIZ_EXACT
+    # displacement screw: Pinocchio's log6 of the end-effector pose, ξ = (v, ω)
+    xi = pin.log6(pin.SE3(sc.ee_placements[0]))
+    w, v = xi.angular, xi.linear
+    alpha = np.linalg.norm(w)
+    point, u, pitch = sc.displacement_screw(0)
+    assert np.isclose(sc.ee_angle[0], alpha, atol=VIZ_EXACT)
+    assert np.allclose(u, w / alpha, atol=1e-10)
+    assert np.allclose(point, np.cross(w, v) / alpha**2, atol=1e-10)
+    assert np.isclose(pitch, w @ v / alpha**2, atol=1e-10)
+    # twist axis: the screw of Pinocchio's WORLD frame velocity
+    _, _, vel = pinocchio_frames(sc.model, sc.q, sc.v, sc.ee_frame)
+    lin, ang = vel[0, :3], vel[0, 3:]
+    point, u, angular, linear = sc.twist_screw(0)
+    assert np.isclose(angular, np.linalg.norm(ang)) and np.allclose(u * angular, ang)
+    assert np.allclose(point, np.cross(ang, lin) / (ang @ ang), atol=1e-10)
+    assert np.isclose(linear, u @ lin)
+    # every point of the axis moves along it: v(p) = v0 + ω × p ∥ ω
+    assert np.linalg.norm(np.cross(lin + np.cross(ang, point), ang)) < 1e-10
+
+
+def test_scene_cayley_integration(animated_scene):
+    from dualkin.cayley import cayley_inverse
+    from dualkin.quaternion import DualQuaternion
+
+    sc = animated_scene
+    out = sc.integration
+    assert sc.cayley_n == 3 and out.form.startswith("cayley") and out.method == "rk4"
+    assert len(out.times) == (sc.n_frames - 1) * sc.substeps + 1
+    assert np.allclose(out.times[::sc.substeps], sc.times)
+    _, oMf, _ = pinocchio_frames(sc.model, sc.q, sc.v, sc.ee_frame)
+    err = np.abs(sc.cayley_placements - oMf).max()
+    assert err < VIZ_CAYLEY_INTEGRATION
+    assert sc.errors["cayley_vs_dual_fk"] < VIZ_CAYLEY_INTEGRATION
+    assert np.allclose(sc.cayley_path[::sc.substeps], oMf[:, :3, 3], atol=VIZ_CAYLEY_INTEGRATION)
+    # the branch labels: the integrated coordinates are cayley_inverse on that branch
+    K = sc.n_frames
+    coords = out.coordinates[::sc.substeps]
+    for k in range(K):
+        q = DualQuaternion.from_matrix(sc.cayley_placements[k])
+        vk = cayley_inverse(q, 3, int(sc.branches[k]))
+        assert np.allclose(vk.real, coords.real[k], atol=1e-6), k
+    # markers: every label change of the branch history, at the integrated position
+    labels = np.asarray(out.branches)
+    changes = np.flatnonzero(labels[1:] != labels[:-1]) + 1
+    assert [m.time for m in sc.switches] == pytest.approx(out.times[changes].tolist())
+    for m, j in zip(sc.switches, changes):
+        assert (m.branch_from, m.branch_to) == (labels[j - 1], labels[j])
+        assert np.allclose(m.position, sc.cayley_path[j])
+
+
+def test_scene_branch_switches_of_a_spinning_joint():
+    """Two full turns of an unbounded joint: the Cayley-3 chart must switch branch (the
+    integrator's jump), besides the continuous crossings of the branch domains."""
+    robot = load("continuous_chain")
+    model = robot.model
+    K = 24
+    th = np.linspace(0, 4 * np.pi, K)
+    Q = np.tile(np.array(pin.neutral(model)), (K, 1))
+    iq = model.joints[2].idx_q                                # c_x, (cos θ, sin θ)
+    Q[:, iq], Q[:, iq + 1] = np.cos(th), np.sin(th)
+    sc = viz.compute_scene(robot, Q, fps=6, cayley=3)
+    kinds = [m.kind for m in sc.switches]
+    assert "branch" in kinds and "crossing" in kinds
+    assert sc.errors["cayley_vs_dual_fk"] < VIZ_CAYLEY_INTEGRATION
+    for m in sc.switches:
+        assert m.branch_from != m.branch_to
+    ev = [e for e in sc.integration.switches if e.kind == "branch"]
+    assert [m.time for m in sc.switches if m.kind == "branch"] == [e.time for e in ev]
+
+
+def test_scene_input_errors(panda_robot):
+    with pytest.raises(ValueError, match="unknown end-effector frame.*nope"):
+        viz.compute_scene(panda_robot, frame="nope")
+    with pytest.raises(ValueError, match="nq = 9"):
+        viz.compute_scene(panda_robot, np.zeros(4))
+    with pytest.raises(ValueError, match="static view"):
+        viz.compute_scene(panda_robot, animate=True, n=3, v=np.zeros(9))
+    with pytest.raises(ValueError, match="cayley"):
+        viz.compute_scene(panda_robot, cayley=0)
+    with pytest.raises(ValueError, match="unknown robot name 'nope'"):
+        viz.compute_scene("nope")
+    with pytest.raises(ValueError, match="visual_model"):
+        viz.compute_scene(panda_robot.model)
+
+
+# --- the dual scene drawn on the fake ---------------------------------------------------------------
+OVERLAY_NAMES_STATIC = {"displacement_axis", "twist", "ee"}
+
+
+def test_draw_scene_nodes_and_transforms(static_scene, panda_robot):
+    fake = FakeVisualizer()
+    vw = viz.Viewer(viewer=fake)
+    paths = viz.draw_scene(vw, static_scene)
+    sc = static_scene
+    model = sc.model
+    axes = {f"joint_axes/{model.names[a.joint]}" for a in sc.joint_axes}
+    assert set(vw.overlay_names) == axes | OVERLAY_NAMES_STATIC
+    assert len(axes) == 9 and fake.animation is None
+    # robot meshes at the dual-FK placements == Pinocchio's geometry placements
+    data, gdata = model.createData(), panda_robot.visual_model.createData()
+    pin.forwardKinematics(model, data, sc.q[0], sc.v[0])
+    pin.updateFramePlacements(model, data)
+    pin.updateGeometryPlacements(model, data, panda_robot.visual_model, gdata)
+    robot = vw.robots["robot"]
+    for k, path in enumerate(robot.node_paths):
+        assert path.startswith(f"{viz.ROBOT_ROOT}/robot/visuals/")
+        assert np.allclose(fake.transforms[path] @ np.diag([*1 / robot.scales[k], 1]),
+                           gdata.oMg[k].homogeneous, atol=VIZ_EXACT)
+    # the ghost: collision geometry, translucent
+    ghost = vw.robots["ghost"]
+    cdata = panda_robot.collision_model.createData()
+    pin.updateGeometryPlacements(model, data, panda_robot.collision_model, cdata)
+    assert len(ghost.node_paths) == panda_robot.collision_model.ngeoms
+    for k, path in enumerate(ghost.node_paths):
+        assert np.allclose(fake.transforms[path] @ np.diag([*1 / ghost.scales[k], 1]),
+                           cdata.oMg[k].homogeneous, atol=VIZ_EXACT)
+    assert fake.objects[ghost.node_paths[0]]["materials"][0]["opacity"] < 1
+    # joint axes: node = oMi, the child line along the joint axis (Pinocchio's)
+    for i, point, u, pitch in viz.joint_screw_axes(model, [M.homogeneous for M in data.oMi]):
+        node = f"{viz.OVERLAY_ROOT}/joint_axes/{model.names[i]}"
+        assert np.allclose(fake.transforms[node], data.oMi[i].homogeneous, atol=VIZ_EXACT)
+        line = fake.transforms[node] @ fake.transforms[f"{node}/line"]
+        assert np.allclose(np.abs(line[:3, 1] @ u), 1.0, atol=VIZ_EXACT)
+        assert np.linalg.norm(np.cross(line[:3, 3] - point, u)) < 1e-10
+        assert (f"{node}/helix" in fake.objects) == np.isfinite(pitch)
+    # the end-effector triad == Pinocchio's oMf; the displacement and twist lines
+    fid = sc.ee_frame
+    assert np.allclose(fake.transforms[paths["ee"]], data.oMf[fid].homogeneous, atol=VIZ_EXACT)
+    xi = pin.log6(data.oMf[fid])
+    line = fake.transforms[f"{paths['displacement_axis']}/line"]
+    w = xi.angular / np.linalg.norm(xi.angular)
+    assert np.allclose(line[:3, 1], w, atol=1e-10)
+    assert np.allclose(line[:3, 3], np.cross(xi.angular, xi.linear) / (xi.angular @ xi.angular),
+                       atol=1e-10)
+    vel = pin.getFrameVelocity(model, data, fid, pin.WORLD)
+    line = fake.transforms[f"{paths['twist']}/line"]
+    assert np.allclose(line[:3, 1], vel.angular / np.linalg.norm(vel.angular), atol=1e-10)
+    with pytest.raises(ValueError, match="unknown overlays"):
+        viz.draw_scene(vw, sc, overlays=["nope"])
+
+
+def test_animation_export_equals_batched_dual_fk(animated_scene, tmp_path):
+    from dualkin.bridge.model import DualModel
+
+    sc = animated_scene
+    with viz.Viewer(offline=True) as vw:
+        paths = viz.draw_scene(vw, sc, play=False)
+        html = vw.export_html(tmp_path / "anim.html").read_text()
+        robot, ghost = vw.robots["robot"], vw.robots["ghost"]
+    cmds = viz.read_scene_commands(html)
+    anim = viz.scene_animation(cmds)
+    K = sc.n_frames
+    assert K == 12 and all(len(a.frames) == K for a in anim.values())
+    assert all(a.fps == 20 for a in anim.values())
+    assert {"ee", "ee_cayley", "ee_path"} <= set(paths)
+    # the played robot poses: batched dual FK of the key frames, computed here
+    oMi = DualModel(sc.model).forward_kinematics(sc.q).placements.matrix()
+    names, parents, placements, _ = viz.geometry_arrays(sc.visual_model)
+    oMg = oMi[:, parents] @ placements                               # (K, ngeom, 4, 4)
+    for k, path in enumerate(robot.node_paths):
+        assert np.allclose(anim[path].matrices, oMg[:, k], atol=VIZ_ANIMATION)
+    # ... and Pinocchio's, one configuration at a time (the ghost's placements)
+    ref, oMf, _ = pinocchio_frames(sc.model, sc.q, sc.v, sc.ee_frame)
+    gnames, gparents, gplacements, _ = viz.geometry_arrays(sc.ghost_model)
+    goMg = ref[:, gparents] @ gplacements
+    for k, path in enumerate(ghost.node_paths):
+        assert np.allclose(anim[path].matrices, goMg[:, k], atol=VIZ_ANIMATION)
+    assert np.allclose(anim[paths["ee"]].matrices, oMf, atol=VIZ_ANIMATION)
+    assert np.allclose(anim[paths["ee_cayley"]].matrices, oMf, atol=VIZ_CAYLEY_INTEGRATION)
+    for ax in sc.joint_axes:
+        node = f"{viz.OVERLAY_ROOT}/joint_axes/{sc.model.names[ax.joint]}"
+        assert np.allclose(anim[node].matrices, ref[:, ax.joint], atol=VIZ_ANIMATION)
+    options = [c for c in cmds if c["type"] == "set_animation"][0]["options"]
+    assert options["play"] is False
+    # the integrated path and the branch markers are in the page
+    objs = viz.scene_objects(cmds)
+    assert f"{paths['ee_path']}/tube" in objs
+    if sc.switches:
+        assert f"{paths['branch_switches']}/spheres" in objs
+
+
+def test_robot_uses_dual_fk_and_ghost_pinocchio(panda_robot, monkeypatch):
+    """Perturb Pinocchio's FK as the scene sees it: only the ghost moves."""
+    view_module = importlib.import_module("dualkin.viz.view")  # (viz.view is the function)
+
+    real = view_module.pinocchio_placements
+
+    def shifted(model):
+        fk = real(model)
+
+        def f(Q):
+            out = fk(Q)
+            out[..., 0, 3] += 1.0
+            return out
+
+        return f
+
+    q = pin.randomConfiguration(panda_robot.model)
+    monkeypatch.setattr(view_module, "pinocchio_placements", shifted)
+    sc = viz.compute_scene(panda_robot, q)
+    assert sc.errors["dual_fk_vs_pinocchio"] == pytest.approx(1.0)
+    ref = real(panda_robot.model)(q)
+    assert np.abs(sc.joint_placements - ref).max() < VIZ_EXACT
+    fake = FakeVisualizer()
+    vw = viz.Viewer(viewer=fake)
+    viz.draw_scene(vw, sc)
+    names, parents, placements, scales = viz.geometry_arrays(panda_robot.visual_model)
+    expected = viz.geometry_placements(ref[0], parents, placements, scales)
+    got = np.array([fake.transforms[p] for p in vw.robots["robot"].node_paths])
+    assert np.abs(got - expected).max() < VIZ_EXACT
+    ghost = np.array([fake.transforms[p] for p in vw.robots["ghost"].node_paths])
+    gn, gp, gpl, gs = viz.geometry_arrays(panda_robot.collision_model)
+    assert np.allclose(ghost[:, 0, 3] - viz.geometry_placements(ref[0], gp, gpl, gs)[:, 0, 3],
+                       1.0)
+
+
+def test_view_offline_and_errors(panda_robot, tmp_path):
+    with viz.view(panda_robot, animate=True, n=5, html=tmp_path / "v.html") as vw:
+        assert vw.url is None and vw.server is None
+        anim = viz.scene_animation(viz.read_scene_commands((tmp_path / "v.html").read_text()))
+        assert all(len(a.frames) == 5 for a in anim.values())
+        assert vw.scene.n_frames == 5
+        assert "/Cameras/default/rotated/<object>" in vw.vis.properties
+    with pytest.raises(RuntimeError, match="closed"):
+        vw.draw_line("x", [0, 0, 0], [1, 0, 0])
+    # bad outputs are found before anything is computed (a bad robot name is not reached)
+    for bad in (tmp_path / "missing" / "v.html", tmp_path):
+        with pytest.raises(OSError, match="cannot write the HTML file"):
+            viz.view("not-a-robot", html=bad)
+    with pytest.raises(viz.ChromiumNotFoundError, match="Debian package 'chromium'"):
+        viz.view("not-a-robot", png=tmp_path / "v.png", chromium="/nonexistent/chromium")
+    with pytest.raises(ValueError, match="unknown robot"):
+        viz.view("not-a-robot")
+    with pytest.raises(ValueError, match="frame"):
+        viz.view(panda_robot, frame="no_such_frame")
+
+
+def test_cli_view_in_process(tmp_path, capsys):
+    from dualkin import cli
+
+    html = tmp_path / "p.html"
+    code = cli.main(["view", "panda", "--animate", "--n", "4", "--html", str(html)])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    assert "dual FK vs Pinocchio" in out and "Cayley-3 integration" in out
+    assert f"wrote {html}" in out and "viewer:" not in out
+    anim = viz.scene_animation(viz.read_scene_commands(html.read_text()))
+    assert all(len(a.frames) == 4 for a in anim.values())
+    cases = [
+        (["view", "nope", "--html", str(html)], "unknown robot name 'nope'"),
+        (["view", "panda", "--frame", "nope", "--html", str(html)], "no frame named 'nope'"),
+        (["view", "panda", "--html", str(tmp_path / "no" / "x.html")], "does not exist"),
+        (["view", "panda", "--png", str(tmp_path / "x.png"), "--chromium", "/no/chromium"],
+         "install the Debian package 'chromium'"),
+        (["view", "panda", "--q", "1", "2", "--html", str(html)], "needs 9 numbers"),
+        (["view", "panda", "--n", "1", "--html", str(html)], "--n must be"),
+        (["view", "panda", "--trajectory", str(tmp_path / "none.npy"), "--html", str(html)],
+         "cannot read"),
+    ]
+    for argv, message in cases:
+        assert cli.main(argv) == 2, argv
+        out, err = capsys.readouterr()
+        assert message in err, (argv, err)
+    np.save(tmp_path / "traj.npy", viz.sweep(load("panda", geometry=False).model, n=3))
+    assert cli.main(["view", "panda", "--trajectory", str(tmp_path / "traj.npy"), "--html",
+                     str(html)]) == 0
+    assert "3 key frames" in capsys.readouterr().out
 
 
 def test_joint_screw_axes(panda, panda_fk):

@@ -46,3 +46,34 @@ FK_VELOCITY = 1e-11
 FK_BATCH = 1e-14
 #: central differences (step 1e-6) of placements / Cayley coordinates vs twists, Jacobians, rates
 FK_FINITE_DIFFERENCE = 1e-7
+
+# --- viz: meshcat views, animation, static HTML, browser pixels (issue 6) -----------------
+#: transforms passed to meshcat unchanged (float64 lists)
+VIZ_EXACT = 1e-12
+#: a 4x4 rebuilt from an animation's position + quaternion keys
+VIZ_ANIMATION = 1e-9
+#: mesh vertices, which meshcat packs as float32
+VIZ_FLOAT32 = 1e-5
+#: the end-effector pose integrated in Cayley-n coordinates (RK4, 8 steps per key frame at
+#: 20 fps; measured 1e-8 .. 1e-7) against dual FK at the key frames
+VIZ_CAYLEY_INTEGRATION = 1e-6
+#: v(t) of a joint trajectory against a central difference (step 1e-5) of q(t)
+VIZ_TRAJECTORY_FD = 1e-7
+#: seconds a meshcat server child may take to notice that its parent died (watchdog 0.5 s)
+VIZ_PARENT_DEATH_GRACE = 10.0
+#: a pixel "differs" when a channel changes by more than this (0..255)
+VIZ_PIXEL_DELTA = 24
+#: the robot covers at least this fraction of the image
+VIZ_ROBOT_FRACTION = 0.015
+#: the overlays change at least this fraction of the image
+VIZ_OVERLAY_FRACTION = 0.01
+#: the Pinocchio ghost (translucent, over the robot) changes at least this fraction
+VIZ_GHOST_FRACTION = 0.003
+#: pixels of an overlay's hue that must be present
+VIZ_MIN_HUE_PIXELS = 100
+#: at most this many pixels of an overlay hue where no overlay is drawn
+VIZ_MAX_STRAY_HUE_PIXELS = 10
+#: two renderings of the same scene differ by at most this fraction
+VIZ_SAME_SCENE_FRACTION = 0.002
+#: the robot moving between the first and the last key frame
+VIZ_ANIMATION_FRACTION = 0.01

@@ -9,7 +9,17 @@ Everything takes plain numpy: 4x4 homogeneous matrices, points, directions; robo
 are per-joint placements (…, njoints, 4, 4) in Pinocchio's joint indexing (0 = universe),
 from any forward kinematics.
 
-Main entry points::
+The dual view (what ``dualkin view`` runs)::
+
+    from dualkin.viz import view
+    with view("panda", animate=True, n=60, html="panda.html", png="panda.png") as v:
+        print("\n".join(v.scene.summary()))   # dual FK vs Pinocchio, Cayley-n switches, ...
+
+:func:`compute_scene` gives the numbers (batched dual FK, joint screw axes, the
+Mozzi–Chasles axis, the twist axis, the Cayley-n integration of the end-effector twist, the
+Pinocchio ghost) as a :class:`DualScene`; :func:`draw_scene` draws one into a Viewer.
+
+Building blocks::
 
     from dualkin.viz import Viewer, render_png, read_scene_commands
     with Viewer() as v:                        # meshcat server child process (ports 6000/7000+)
@@ -24,6 +34,14 @@ Main entry points::
 ``Viewer(viewer=FakeVisualizer())`` (``dualkin.viz.testing``) records it for tests.
 """
 
+from .dualscene import (
+    DEFAULT_SWITCH_MARGIN,
+    DualScene,
+    JointAxis,
+    SwitchMarker,
+    compute_scene,
+    resolve_robot,
+)
 from .geometry import (
     as_rgba,
     color_int,
@@ -57,9 +75,14 @@ from .scene_html import (
     scene_transforms,
 )
 from .server import MeshcatServer, ServerError
+from .trajectory import JointTrajectory, KeyframeTrajectory, SmoothSweep, as_trajectory
 from .view import (
+    OVERLAY_COLORS,
+    OVERLAYS,
     auto_camera,
+    check_output_path,
     default_ee_frame,
+    draw_scene,
     frame_placements,
     joint_screw_axes,
     pinocchio_placements,
@@ -69,23 +92,36 @@ from .view import (
 from .viewer import OVERLAY_ROOT, ROBOT_ROOT, ExportError, Viewer
 
 __all__ = [
+    "DEFAULT_SWITCH_MARGIN",
+    "OVERLAYS",
+    "OVERLAY_COLORS",
     "OVERLAY_ROOT",
     "ROBOT_ROOT",
     "AnimatedNode",
     "Browser",
     "ChromiumNotFoundError",
+    "DualScene",
     "ExportError",
+    "JointAxis",
+    "JointTrajectory",
+    "KeyframeTrajectory",
     "MeshcatServer",
     "RenderError",
     "RobotVisual",
     "ServerError",
+    "SmoothSweep",
+    "SwitchMarker",
     "Viewer",
     "VisualizerLike",
     "as_rgba",
+    "as_trajectory",
     "auto_camera",
+    "check_output_path",
     "color_int",
+    "compute_scene",
     "count_scene_commands",
     "default_ee_frame",
+    "draw_scene",
     "external_references",
     "find_chromium",
     "frame_placements",
@@ -101,6 +137,7 @@ __all__ = [
     "read_scene_commands",
     "render_png",
     "render_png_cli",
+    "resolve_robot",
     "scene_animation",
     "scene_objects",
     "scene_properties",

@@ -1,20 +1,42 @@
-"""``view``: everything ``dualkin view`` needs, given a model and a forward-kinematics callable.
+"""``view``: a robot with its dual geometry in meshcat — what ``dualkin view`` runs.
 
-The callable maps configurations (T, nq) to joint placements (T, njoints, 4, 4) in
-Pinocchio's joint indexing (0 = universe): dualkin's dual FK (converted to matrices) or
-Pinocchio's own (:func:`pinocchio_placements`, used by the tests) plug in alike.
+:func:`view` computes a :class:`~dualkin.viz.dualscene.DualScene` (batched dual FK, joint
+screw axes, the Mozzi–Chasles axis of the end-effector pose, its twist axis, and for an
+animation the end-effector pose integrated in Cayley-n coordinates with its chart
+switches; a Pinocchio ghost) and :func:`draw_scene` puts it in a
+:class:`~dualkin.viz.viewer.Viewer`. Scene nodes (``/dualkin/...``)::
+
+    robots/robot        the robot, placed by dual FK (animated: one track per mesh)
+    robots/ghost        translucent copy placed by Pinocchio (collision meshes by default)
+    overlays/joint_axes/<joint>   joint screw axes (drawn in the joint frame, node = oMi)
+    overlays/displacement_axis    Mozzi–Chasles axis of the end-effector pose, helix = pitch
+    overlays/twist                instantaneous screw axis of the end-effector spatial twist
+    overlays/ee                   end-effector frame from dual FK (animated)
+    overlays/ee_cayley            end-effector frame integrated in Cayley-n (animated)
+    overlays/ee_path              the integrated end-effector path (every RK4 step)
+    overlays/branch_switches      markers where the integrator switched chart
+
+The displacement and twist axes are those of key frame 0. Helpers kept from the first
+version: :func:`pinocchio_placements` (Pinocchio FK as a callable, the ghost's and the
+tests' reference), :func:`sweep`, :func:`frame_placements`, :func:`joint_screw_axes`
+(from Pinocchio's joint models: the tests' independent reference), :func:`auto_camera`.
 """
 
 from __future__ import annotations
 
+import os
+import re
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
+from .dualscene import DEFAULT_SWITCH_MARGIN, DualScene, compute_scene
 from .geometry import unit
 from .viewer import Viewer
 
-__all__ = ["auto_camera", "default_ee_frame", "frame_placements", "joint_screw_axes",
+__all__ = ["OVERLAY_COLORS", "OVERLAYS", "auto_camera", "check_output_path",
+           "default_ee_frame", "draw_scene", "frame_placements", "joint_screw_axes",
            "pinocchio_placements", "sweep", "view"]
 
 
@@ -37,33 +59,11 @@ def pinocchio_placements(model) -> Callable[[np.ndarray], np.ndarray]:
 
 
 def sweep(model, q0=None, n: int = 60, amplitude: float = 0.6) -> np.ndarray:
-    """(n, nq) configurations over one period: every velocity direction oscillates around
-    ``q0`` (default neutral) with its own phase, integrated on the configuration manifold
-    (``pin.integrate``, so free-flyer and spherical joints stay valid). Joints whose
-    coordinates are their velocities (revolute, prismatic) keep within finite position
-    limits: ``q0`` is clipped into them, the amplitude is at most half the range, and the
-    result is clipped."""
-    import pinocchio as pin
+    """(n, nq) key frames of the default trajectory: :class:`~dualkin.viz.trajectory.SmoothSweep`
+    about ``q0`` (default neutral), one period, inside finite position limits, frame 0 = q0."""
+    from .trajectory import SmoothSweep
 
-    q0 = pin.neutral(model) if q0 is None else np.array(q0, dtype=float)
-    lo = np.asarray(model.lowerPositionLimit, dtype=float)
-    hi = np.asarray(model.upperPositionLimit, dtype=float)
-    amp = np.full(model.nv, float(amplitude))
-    limited = np.zeros(model.nq, dtype=bool)
-    for j in list(model.joints)[1:]:
-        if j.nq != j.nv or j.nq == 0:
-            continue
-        sq, sv = slice(j.idx_q, j.idx_q + j.nq), slice(j.idx_v, j.idx_v + j.nv)
-        ok = np.isfinite(lo[sq]) & np.isfinite(hi[sq]) & (hi[sq] > lo[sq])
-        q0[sq] = np.where(ok, np.clip(q0[sq], lo[sq], hi[sq]), q0[sq])
-        amp[sv] = np.where(ok, np.minimum(amplitude, 0.5 * (hi[sq] - lo[sq])), amplitude)
-        limited[sq] = ok
-    t = np.arange(n) / n
-    phase = np.arange(model.nv) * 2 * np.pi * 0.618 / max(model.nv, 1)
-    v = amp * np.sin(2 * np.pi * t[:, None] + phase[None, :])
-    Q = np.array([pin.integrate(model, q0, vt) for vt in v]).reshape(n, model.nq)
-    Q[:, limited] = np.clip(Q[:, limited], lo[limited], hi[limited])
-    return Q
+    return SmoothSweep(model, q0, n=n, amplitude=amplitude).configurations
 
 
 def frame_placements(model, joint_placements, frame) -> np.ndarray:
@@ -120,64 +120,171 @@ def auto_camera(points) -> np.ndarray:
     the world origin (meshcat 0.3.2's fixed orbit target)."""
     P = np.asarray(points, dtype=float).reshape(-1, 3)
     reach = float(np.max(np.linalg.norm(P, axis=1))) if len(P) else 1.0
-    return unit([1.0, 0.85, 0.55]) * max(1.0, 2.2 * reach)
+    return unit([1.0, 0.85, 0.55]) * max(1.0, 1.8 * reach)
 
 
-def view(model, visual_model, placements: Callable[[np.ndarray], np.ndarray], q=None, *,
-         animate: bool = False, n: int = 60, fps: float = 30.0, amplitude: float = 0.6,
-         html=None, png=None, open: bool = False, width: int = 800, height: int = 600,
-         camera=None, ee_frame=None, ghost_q=None, screw_axes: bool = True,
-         ee_path: bool = True, viewer: Viewer | None = None, timeout: float = 60.0) -> Viewer:
-    """Show a robot, optionally animated, with dual-kinematics overlays; export / render.
+#: overlay name → colour (distinct hues, so the browser tests can find each one)
+OVERLAY_COLORS = {
+    "joint_axes": 0xFFD700,          # gold, hue 51°
+    "displacement_axis": 0xFF00FF,   # magenta, 300°
+    "twist": 0x00E0E0,               # cyan, 180°
+    "ee_path": 0xFF8000,             # orange, 30°
+    "branch_switches": 0x80FF00,     # chartreuse, 90°
+}
+#: the ghost's colour (a translucent blue: Pinocchio placements, drawn over the dual-FK robot)
+GHOST_COLOR = 0x2090FF
+#: every overlay :func:`draw_scene` can draw, in drawing order
+OVERLAYS = ("joint_axes", "displacement_axis", "twist", "ee", "ee_cayley", "ee_path",
+            "branch_switches")
 
-    ``q``: (nq,) configuration, or (T, nq) trajectory (animated), default neutral;
-    ``animate``: sweep ``n`` frames around ``q`` (:func:`sweep`) when ``q`` is not already a
-    trajectory. Overlays: the end-effector triad (joint ``ee_joint``, default the last
-    joint; animated), its path (when animated), the 1-DoF joints' screw axes at the first
-    frame. ``ghost_q``: a translucent second copy at that configuration.
-    ``html`` / ``png``: write the static page / its Chromium rendering. ``open``: a live
-    viewer (server) opened in the web browser; otherwise the scene is built offline (no
-    server). Returns the Viewer: close it (or use ``with``).
+_UNSAFE = re.compile(r"[^A-Za-z0-9_.\-]")
+
+
+def check_output_path(path, what: str = "output") -> Path:
+    """``Path(path)`` if a file can be written there, else ``OSError`` naming it (checked
+    before any work is done: a missing or read-only directory, or a directory as target)."""
+    p = Path(path)
+    parent = p.resolve().parent
+    if p.is_dir():
+        raise OSError(f"cannot write the {what} file {p}: it is a directory")
+    if not parent.is_dir():
+        raise OSError(f"cannot write the {what} file {p}: directory {parent} does not exist")
+    if not os.access(parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise OSError(f"cannot write the {what} file {p}: permission denied")
+    return p
+
+
+def _extent(scene: DualScene) -> float:
+    p = scene.joint_placements[0, :, :3, 3]
+    return float(np.clip(np.max(np.linalg.norm(p - p[0], axis=1), initial=0.0), 0.25, 5.0))
+
+
+def draw_scene(viewer: Viewer, scene: DualScene, *, ghost: bool = True, overlays=None,
+               play: bool = True, repetitions: int = 1) -> dict[str, str]:
+    """Draw a :class:`DualScene` (robot, ghost, overlays; animated when the scene is) into
+    ``viewer``. ``overlays``: names from :data:`OVERLAYS` (default all that apply).
+    Returns ``{name: meshcat path}`` of the robots and overlays drawn."""
+    wanted = set(OVERLAYS if overlays is None else overlays)
+    unknown = wanted - set(OVERLAYS)
+    if unknown:
+        raise ValueError(f"unknown overlays {sorted(unknown)}; known: {list(OVERLAYS)}")
+    s = _extent(scene)
+    oMi = scene.joint_placements
+    paths: dict[str, str] = {}
+    robot = viewer.add_robot(scene.model, scene.visual_model, name="robot",
+                             joint_placements=oMi[0])
+    paths["robot"] = robot.path
+    ghost_visual = None
+    if ghost:
+        ghost_visual = viewer.add_robot(scene.model, scene.ghost_model, name="ghost",
+                                        color=GHOST_COLOR, opacity=0.45,
+                                        joint_placements=scene.ghost_placements[0])
+        paths["ghost"] = ghost_visual.path
+    tracks: dict[str, np.ndarray] = {}
+    if "joint_axes" in wanted:
+        for ax in scene.joint_axes:
+            name = f"joint_axes/{_UNSAFE.sub('_', ax.name)}"
+            pitch = ax.pitch if np.isfinite(ax.pitch) else np.inf
+            paths[name] = viewer.draw_screw_axis(
+                name, ax.local_point, ax.local_direction, pitch, length=0.45 * s,
+                radius=0.005 * s, helix_radius=0.035 * s, turns=1.0,
+                color=OVERLAY_COLORS["joint_axes"])
+            viewer.set_overlay_pose(name, oMi[0, ax.joint])
+            if scene.animated:
+                tracks[paths[name]] = oMi[:, ax.joint]
+    if "displacement_axis" in wanted:
+        ds = scene.displacement_screw(0)
+        if ds is not None:
+            point, u, pitch = ds
+            paths["displacement_axis"] = viewer.draw_screw_axis(
+                "displacement_axis", point, u, pitch, length=1.6 * s, radius=0.006 * s,
+                helix_radius=0.06 * s, turns=1.5, color=OVERLAY_COLORS["displacement_axis"])
+    if "twist" in wanted:
+        ts = scene.twist_screw(0)
+        if ts is not None:
+            point, u, angular, linear = ts
+            paths["twist"] = viewer.draw_twist(
+                "twist", point, u, angular, linear, length=1.6 * s, radius=0.006 * s,
+                scale_angular=1.0, scale_linear=0.3, arc_radius=0.08 * s,
+                color=OVERLAY_COLORS["twist"])
+    triad = 0.14 * s
+    if scene.animated:
+        if "ee_cayley" in wanted and scene.cayley_placements is not None:
+            paths["ee_cayley"] = viewer.draw_triad("ee_cayley", scene.cayley_placements[0],
+                                                   1.6 * triad, radius=0.012 * triad)
+            tracks[paths["ee_cayley"]] = scene.cayley_placements
+        if "ee_path" in wanted and scene.cayley_path is not None:
+            paths["ee_path"] = viewer.draw_path("ee_path", scene.cayley_path,
+                                                color=OVERLAY_COLORS["ee_path"],
+                                                radius=0.004 * s)
+        if "branch_switches" in wanted and scene.switches:
+            paths["branch_switches"] = viewer.draw_markers(
+                "branch_switches", np.array([m.position for m in scene.switches]),
+                color=OVERLAY_COLORS["branch_switches"], radius=0.02 * s)
+        viewer.animate(robot, oMi, fps=scene.fps, ghost=ghost_visual,
+                       ghost_joint_placements=scene.ghost_placements if ghost else None,
+                       ee_placements=scene.ee_placements if "ee" in wanted else None,
+                       ee_name="ee", ee_scale=triad, extra_tracks=tracks, play=play,
+                       repetitions=repetitions)
+        if "ee" in wanted:
+            paths["ee"] = viewer.overlay_path("ee")
+    elif "ee" in wanted:
+        paths["ee"] = viewer.draw_triad("ee", scene.ee_placements[0], triad)
+    return paths
+
+
+def view(robot, q=None, *, v=None, animate: bool = False, n: int = 60, fps: float = 20.0,
+         amplitude: float = 0.6, frame=None, cayley: int = 3, substeps: int = 8,
+         switch_margin: float = DEFAULT_SWITCH_MARGIN, ghost: bool = True, overlays=None,
+         html=None, png=None, live: bool = False, open: bool = False, width: int = 800,
+         height: int = 600, camera=None, viewer: Viewer | None = None, visual_model=None,
+         collision_model=None, ghost_geometry: str = "collision", play: bool = True,
+         port: int | None = None, timeout: float = 60.0, chromium=None) -> Viewer:
+    """Show a robot and its dual geometry; optionally animate, export HTML, render a PNG.
+
+    ``robot``: a :class:`dualkin.robots.Robot`, a robot name or path, or a ``pin.Model``
+    (with ``visual_model=``). ``q``, ``v``, ``animate``, ``n``, ``fps``, ``amplitude``,
+    ``frame``, ``cayley``, ``substeps``, ``switch_margin``, ``ghost_geometry``: see
+    :func:`dualkin.viz.dualscene.compute_scene`. ``ghost``/``overlays``: what to draw
+    (:func:`draw_scene`). ``html``: write the self-contained page; ``png``: render it with
+    headless Chromium (``chromium``: the executable, default ``/usr/bin/chromium``) at
+    ``width`` × ``height``, showing key frame 0. ``live`` (or ``open``): a meshcat server
+    (first HTTP port ``port``, default 7000, next free one if busy); ``open`` also opens its
+    page in the web browser. Otherwise the scene is built offline (no server, no process).
+
+    Output paths and Chromium are checked before anything is computed. Returns the
+    :class:`Viewer` (its ``scene`` attribute holds the DualScene); close it (or ``with``).
     """
-    import pinocchio as pin
+    if html is not None:
+        html = check_output_path(html, "HTML")
+    if png is not None:
+        png = check_output_path(png, "PNG")
+        from .render import find_chromium
 
-    q = pin.neutral(model) if q is None else np.asarray(q, dtype=float)
-    if q.ndim == 1 and animate:
-        q = sweep(model, q, n, amplitude)
-    traj = q.ndim == 2
-    Q = np.atleast_2d(q)
-    if Q.shape[1] != model.nq:
-        raise ValueError(f"q must have nq = {model.nq} columns, got {Q.shape}")
-    oMi = np.asarray(placements(Q), dtype=float)
-    if oMi.shape != (len(Q), model.njoints, 4, 4):
-        raise ValueError(f"placements(q) must return ({len(Q)}, {model.njoints}, 4, 4), "
-                         f"got {oMi.shape}")
-    oMee = frame_placements(model, oMi, default_ee_frame(model) if ee_frame is None
-                            else ee_frame)                              # (T, 4, 4)
-
-    vw = viewer if viewer is not None else Viewer(offline=not open, timeout=timeout)
+        chromium = find_chromium(chromium)
+    scene = compute_scene(robot, q, v=v, animate=animate, n=n, fps=fps, amplitude=amplitude,
+                          frame=frame, cayley=cayley, substeps=substeps,
+                          switch_margin=switch_margin, visual_model=visual_model,
+                          collision_model=collision_model, ghost_geometry=ghost_geometry)
+    if viewer is not None:
+        vw = viewer
+    elif live or open:
+        vw = Viewer(http_port=port, timeout=timeout)
+    else:
+        vw = Viewer(offline=True)
     try:
-        robot = vw.add_robot(model, visual_model, name="robot", joint_placements=oMi[0])
-        if ghost_q is not None:
-            g = np.asarray(placements(np.atleast_2d(ghost_q)), dtype=float)[0]
-            vw.add_robot(model, visual_model, name="ghost", color=0x80C0FF,
-                                 opacity=0.3, joint_placements=g)
-        if screw_axes:
-            for i, point, u, pitch in joint_screw_axes(model, oMi[0]):
-                vw.draw_screw_axis(f"screw_axes/{model.names[i]}", point, u, pitch,
-                                   length=0.4, helix_radius=0.03, turns=1.0)
-        if traj:
-            if ee_path:
-                vw.draw_path("ee_path", oMee[:, :3, 3], markers=False)
-            vw.animate(robot, oMi, fps=fps, ee_placements=oMee, ee_scale=0.12)
-        else:
-            vw.draw_triad("ee", oMee[0], 0.12)
-        geo = robot.geometry_placements(oMi[0])[:, :3, 3]
-        vw.set_camera(auto_camera(geo) if camera is None else camera)
+        draw_scene(vw, scene, ghost=ghost, overlays=overlays, play=play)
+        if camera is None:
+            robot_visual = vw.robots["robot"]
+            camera = auto_camera(robot_visual.geometry_placements(scene.joint_placements[0])
+                                 [:, :3, 3])
+        vw.set_camera(camera)
+        vw.scene = scene
         if html is not None:
             vw.export_html(html)
         if png is not None:
-            vw.render_png(png, width, height, timeout)
+            vw.render_png(png, width, height, timeout, executable=chromium,
+                          animation_time=0.0 if scene.animated else None)
         if open:
             vw.open()
     except BaseException:

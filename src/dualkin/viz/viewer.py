@@ -93,6 +93,8 @@ class Viewer:
         self._closed = False
         self._overlays: dict[str, bool] = {}
         self.robots: dict[str, object] = {}
+        #: the :class:`~dualkin.viz.dualscene.DualScene` drawn by :func:`dualkin.viz.view`
+        self.scene = None
         if sum(x is not None for x in (viewer, zmq_url)) + bool(offline) > 1:
             raise ValueError("give at most one of viewer=, zmq_url=, offline=True")
         if viewer is not None:
@@ -326,6 +328,15 @@ class Viewer:
         """Markers at (N, 3) points: one merged sphere mesh, or meshcat ``Points``."""
         return self._draw(name, _ov.draw_markers, points, color, radius, style, opacity,
                           visible=visible)
+
+    def set_overlay_pose(self, name: str, T) -> None:
+        """Set the 4x4 transform of an overlay's own node: what was drawn in it is then in
+        that frame's coordinates (e.g. a joint axis drawn in its joint frame, placed by oMi)."""
+        path = self._check_overlay(name)
+        T = np.asarray(T, dtype=float)
+        if T.shape != (4, 4):
+            raise ValueError(f"overlay pose must be 4x4, got {T.shape}")
+        self.vis[path].set_transform(T)
 
     def _check_overlay(self, name: str) -> str:
         path = self.overlay_path(name)

@@ -1,0 +1,246 @@
+"""``dualkin view``: a robot and its dual geometry in meshcat (live, HTML, PNG)."""
+
+from __future__ import annotations
+
+import argparse
+
+NAME = "view"
+ORDER = 30
+HELP = "meshcat view of a robot with its screw axes, twists and Cayley-n trajectory"
+DESCRIPTION = """\
+Show a robot in meshcat, placed by batched dual forward kinematics, with the geometry the
+dual formulation makes explicit: the joint screw axes (Plücker lines), the Mozzi–Chasles
+axis of the end-effector displacement (helix = pitch), the instantaneous screw axis of the
+end-effector twist (angular and linear velocity), frames from dual quaternions, and a
+translucent Pinocchio ghost for a visual cross-check. With --animate (or --trajectory)
+the robot plays a joint trajectory and the end-effector pose is also obtained by
+integrating its twist in Cayley-n coordinates: its frame, its path, and markers where the
+branch of the coordinates changed.
+
+Without --html/--png (or with --open) a meshcat server is started: the viewer URL is
+printed and the scene is served until interrupted (Ctrl-C). With --html/--png and no
+--open the files are written and the command exits (no server, no browser left running).
+
+examples:
+  dualkin view                                  # panda, live viewer
+  dualkin view panda --animate --n 90 --html panda.html
+  dualkin view ur5 --q random --png ur5.png --width 640 --height 480
+  dualkin view panda --trajectory traj.npy --cayley 2 --open
+"""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("robot", nargs="?", default="panda",
+                   help="robot name or URDF/MJCF path (default: panda)")
+    p.add_argument("--q", nargs="+", metavar="Q",
+                   help="configuration: nq numbers (Pinocchio layout), 'neutral', 'random' or"
+                   " 'reference' (default: the robot's first reference configuration, else"
+                   " neutral); with --animate the centre of the default trajectory")
+    p.add_argument("--v", nargs="+", metavar="V",
+                   help="velocity of a static view, nv numbers or 'random' (default: the"
+                   " default trajectory's velocity at q)")
+    p.add_argument("--trajectory", metavar="FILE",
+                   help="key frames (K, nq): a .npy file or a text file of K rows (implies"
+                   " --animate)")
+    p.add_argument("--animate", action="store_true",
+                   help="play the default smooth trajectory about q")
+    p.add_argument("--n", type=int, default=60, help="key frames of the animation (default 60)")
+    p.add_argument("--fps", type=float, default=20.0, help="key frames per second (default 20)")
+    p.add_argument("--amplitude", type=float, default=0.6,
+                   help="amplitude of the default trajectory, rad or m (default 0.6)")
+    p.add_argument("--frame", help="end-effector frame, name or index (default: the robot's)")
+    p.add_argument("--cayley", type=int, default=3, metavar="N",
+                   help="order n of the Cayley-n coordinates of the integration (default 3)")
+    p.add_argument("--substeps", type=int, default=8,
+                   help="RK4 steps per key-frame interval (default 8)")
+    p.add_argument("--no-ghost", action="store_true", help="no Pinocchio ghost")
+    p.add_argument("--html", metavar="FILE", help="write the self-contained HTML page")
+    p.add_argument("--png", metavar="FILE", help="write a PNG snapshot (headless Chromium)")
+    p.add_argument("--width", type=int, default=800, help="PNG width (default 800)")
+    p.add_argument("--height", type=int, default=600, help="PNG height (default 600)")
+    p.add_argument("--open", action="store_true",
+                   help="serve the live viewer and open it in the web browser")
+    p.add_argument("--port", type=int, default=None,
+                   help="first HTTP port to try for the live viewer (default 7000; the next"
+                   " free one is taken)")
+    p.add_argument("--chromium", metavar="PATH",
+                   help="Chromium executable for --png (default $DUALKIN_CHROMIUM or"
+                   " /usr/bin/chromium)")
+    p.add_argument("--seed", type=int, default=0, help="seed for --q/--v random (default 0)")
+    p.add_argument("--mimic", action="store_true", help="build URDF <mimic> tags as mimic joints")
+
+
+def _numbers(values, size: int, what: str, size_name: str, robot: str):
+    import numpy as np
+
+    from ..cli import UsageError
+
+    items = []
+    for v in values:
+        items += [s for s in v.replace(",", " ").split() if s]
+    try:
+        arr = np.array([float(s) for s in items])
+    except ValueError:
+        raise UsageError(f"--{what} takes {size} numbers ({size_name} = {size} for robot"
+                         f" '{robot}') or a keyword; got {' '.join(values)!r}") from None
+    if arr.size != size:
+        raise UsageError(f"--{what} needs {size} numbers ({size_name} = {size} for robot"
+                         f" '{robot}'), got {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        raise UsageError(f"--{what} must be finite numbers, got {' '.join(values)!r}")
+    return arr
+
+
+def _configuration(args, robot):
+    import numpy as np
+    import pinocchio as pin
+
+    from ..robots import random_configurations
+
+    model = robot.model
+    if args.q is None:
+        return None
+    if len(args.q) == 1 and args.q[0] in ("neutral", "random", "reference"):
+        key = args.q[0]
+        if key == "neutral":
+            return np.array(pin.neutral(model))
+        if key == "random":
+            return random_configurations(model, 1, rng=args.seed)[0]
+        refs = list(model.referenceConfigurations)
+        return np.array(refs[0].data()) if refs else np.array(pin.neutral(model))
+    return _numbers(args.q, model.nq, "q", "nq", robot.name)
+
+
+def _velocity(args, robot):
+    from ..robots import random_velocities
+
+    if args.v is None:
+        return None
+    if len(args.v) == 1 and args.v[0] == "random":
+        return random_velocities(robot.model, 1, rng=args.seed + 1)[0]
+    return _numbers(args.v, robot.model.nv, "v", "nv", robot.name)
+
+
+def _trajectory(path: str, robot):
+    import numpy as np
+
+    from ..cli import UsageError
+
+    try:
+        Q = np.load(path) if path.endswith(".npy") else np.loadtxt(path, delimiter=None,
+                                                                   ndmin=2)
+    except (OSError, ValueError) as exc:
+        raise UsageError(f"--trajectory {path}: cannot read it ({exc})") from None
+    Q = np.asarray(Q, dtype=float)
+    if Q.ndim != 2 or Q.shape[1] != robot.model.nq or len(Q) < 2:
+        raise UsageError(f"--trajectory {path}: needs K >= 2 rows of nq = {robot.model.nq}"
+                         f" numbers for robot '{robot.name}', got shape {Q.shape}")
+    return Q
+
+
+def _serve(viewer) -> int:
+    """Keep the server alive until SIGINT/SIGTERM; then end it."""
+    import signal
+    import sys
+    import time
+
+    def terminate(signum, frame):
+        raise KeyboardInterrupt
+
+    # SIGINT too: a shell starts background jobs with SIGINT ignored, and Python then
+    # installs no KeyboardInterrupt handler
+    old = {sig: signal.signal(sig, terminate) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        while viewer.server is not None and viewer.server.alive:
+            time.sleep(0.2)
+        print("dualkin view: error: the meshcat server stopped unexpectedly"
+              + (f"; its log: {viewer.server.log[-500:]}" if viewer.server else ""),
+              file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        viewer.close()
+        print("stopped: meshcat server ended", flush=True)
+        return 0
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+        viewer.close()
+
+
+def run(args) -> int:
+    import sys
+
+    from ..cli import UsageError
+
+    serve = args.open or (args.html is None and args.png is None)
+    # cheap checks first: output paths and Chromium, before loading anything
+    from ..viz import check_output_path
+    from ..viz.render import ChromiumNotFoundError, RenderError, find_chromium
+
+    for path, what in ((args.html, "HTML"), (args.png, "PNG")):
+        if path is not None:
+            try:
+                check_output_path(path, what)
+            except OSError as exc:
+                raise UsageError(f"--{what.lower()}: {exc}") from None
+    chromium = None
+    if args.png is not None:
+        try:
+            chromium = find_chromium(args.chromium)
+        except ChromiumNotFoundError as exc:
+            raise UsageError(f"--png needs headless Chromium: {exc}") from None
+    for name, value, low in (("--n", args.n, 2), ("--cayley", args.cayley, 1),
+                             ("--substeps", args.substeps, 1), ("--width", args.width, 16),
+                             ("--height", args.height, 16)):
+        if value < low:
+            raise UsageError(f"{name} must be an integer >= {low}, got {value}")
+    if not args.fps > 0:
+        raise UsageError(f"--fps must be positive, got {args.fps}")
+    if args.trajectory and args.q is not None:
+        raise UsageError("give --q or --trajectory, not both")
+
+    from ..robots import load
+
+    try:
+        robot = load(args.robot, mimic=args.mimic)
+    except (ValueError, FileNotFoundError, RuntimeError, TypeError) as exc:
+        raise UsageError(str(exc)) from None
+    q = _trajectory(args.trajectory, robot) if args.trajectory else _configuration(args, robot)
+    v = _velocity(args, robot)
+    animate = bool(args.animate or args.trajectory)
+    if v is not None and animate:
+        raise UsageError("--v is for a static view; an animation takes v from its trajectory")
+
+    from ..viz import ServerError, view
+
+    try:
+        vw = view(robot, q, v=v, animate=animate, n=args.n, fps=args.fps,
+                  amplitude=args.amplitude, frame=args.frame, cayley=args.cayley,
+                  substeps=args.substeps, ghost=not args.no_ghost, html=args.html,
+                  png=args.png, width=args.width, height=args.height, live=serve,
+                  open=args.open, port=args.port, chromium=chromium)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    except (RenderError, ServerError, OSError) as exc:
+        print(f"dualkin view: error: {exc}", file=sys.stderr)
+        return 1
+    try:
+        scene = vw.scene
+        print(f"dualkin view — {scene.summary()[0]}")
+        for line in scene.summary()[1:]:
+            print(f"  {line}")
+        print(f"  overlays: {', '.join(vw.overlay_names)}")
+        if args.html is not None:
+            print(f"wrote {args.html} (self-contained HTML"
+                  + (f", animation of {scene.n_frames} key frames)" if scene.animated else ")"))
+        if args.png is not None:
+            print(f"wrote {args.png} ({args.width}x{args.height} PNG, headless Chromium)")
+        if not serve:
+            vw.close()
+            return 0
+        print(f"viewer: {vw.url}", flush=True)
+        print("serving until interrupted (Ctrl-C)", flush=True)
+    except BaseException:
+        vw.close()
+        raise
+    return _serve(vw)
