@@ -10,7 +10,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..algebra import DualNumber, DualVector
-from ..quaternion import DualQuaternion
 from .polynomials import check_order
 from .transforms import (
     SingularBranchError,
@@ -140,5 +139,6 @@ def compose(param, v_a: DualVector, v_b: DualVector, branch=0) -> DualVector:
     branch)``. Members with closed composition formulas (:class:`~dualkin.cayley.Cayley`) provide
     a ``compose`` method using them.
     """
-    q = param.to_dual_quaternion(v_a) * param.to_dual_quaternion(v_b)
-    return param.from_dual_quaternion(DualQuaternion._new(q.real, q.dual), branch)
+    return param.from_dual_quaternion(
+        param.to_dual_quaternion(v_a) * param.to_dual_quaternion(v_b), branch
+    )
