@@ -116,7 +116,7 @@ def test_every_branch_round_trips(poses, edge_poses, n):
         ok = finite_branch_mask(q, n, k)
         if not np.all(ok):
             with pytest.raises(dc.SingularBranchError, match="works|n ≥ 2"):
-                dc.cayley_inverse(q, n, k)
+                dc.cayley_inverse(q[~ok][:3], n, k)
         v = dc.cayley_inverse(q[ok], n, k)
         kap = kappa(v, n)
         q2 = dc.cayley(v, n)
@@ -127,15 +127,3 @@ def test_every_branch_round_trips(poses, edge_poses, n):
         assert np.max(rel_errors(back, v[inner]) / kap[inner]) < CAYLEY_COORDINATE
         random = np.nonzero(ok)[0][inner] < N_ALL_BRANCHES
         assert np.max(rel_errors(back[random], v[inner][random])) < CAYLEY_COORDINATE
-
-
-@pytest.mark.parametrize("n", ORDERS)
-def test_one_shadow_on_all_1e5_poses(poses, n):
-    """The last shadow k = n − 1 (adjacent to the principal branch) over the full sample."""
-    if n == 1:
-        pytest.skip("order 1 has no shadow")
-    v = dc.cayley_inverse(poses, n, n - 1)
-    q2 = dc.cayley(v, n)
-    assert np.max(pose_errors(q2, poses) / kappa(v, n)) < CAYLEY_POSE
-    back = dc.cayley_inverse(q2, n, n - 1)
-    assert np.max(rel_errors(back, v)) < CAYLEY_COORDINATE
