@@ -466,7 +466,9 @@ def test_bad_input():
         s = dv([np.tan(np.pi / n), 0.0, 0.0], [0.0, 1.0, 0.0])
         with pytest.raises(ValueError, match=f"dcay_{n}\\^-1 is singular"):
             dcay_inv(s, n)
-        assert np.isfinite(dcay(s, n).real).all()  # dcay itself exists there (rank 4)
+        T = dcay(s, n)  # dcay itself exists there, but collapses to its axial part
+        assert np.linalg.matrix_rank(T.real, 1e-10) == 1
+        assert np.linalg.matrix_rank(T.block_matrix(), 1e-10) == 2
     with pytest.raises(ValueError, match="dexp\\^-1 is singular"):
         dexp_inv(dv([2 * np.pi, 0.0, 0.0], [0.0, 0.0, 0.0]))
     assert np.isfinite(dexp_inv(dv([3 * np.pi, 0.0, 0.0], [0.0, 1.0, 0.0])).real).all()
