@@ -10,8 +10,13 @@ A subcommand is a module in this package that defines
 Optionally ``ORDER`` (an int, default 100) sorts it in the help listing. Modules are
 discovered automatically (:func:`discover`): to add ``dualkin view`` write
 ``dualkin/commands/view.py`` — nothing else needs editing. Keep the module's top level
-light (argparse only); import Pinocchio, meshcat etc. inside ``run``, so ``dualkin
---help`` stays fast and a missing optional dependency only affects its own subcommand.
+light (argparse only) and import the layers it uses (``dualkin.bridge``,
+``dualkin.robots``, ``dualkin.viz``) inside ``run``, so ``dualkin --help`` stays fast and a
+missing optional dependency only affects its own subcommand. Layering (DESIGN.md,
+tests/test_layering.py): a subcommand never imports ``pinocchio`` or ``meshcat`` itself;
+whatever it needs from Pinocchio goes through a function of ``dualkin.bridge`` or
+``dualkin.robots`` (e.g. ``dualkin.bridge.validate.pinocchio_frame_reference``), and meshcat
+through ``dualkin.viz``. Raise :class:`dualkin.cli.UsageError` for bad input (exit code 2).
 """
 
 from __future__ import annotations
