@@ -13,6 +13,7 @@ vector ω + εv (angular + ε·linear). See README.md and docs/conventions.md.
 from . import cayley  # callable package: dk.cayley(v, n) = cay_{n/2}(v), Eq. 46/50
 from .algebra import DualNumber, DualTensor, DualVector, functions
 from .cayley import Cayley, Euler, Parameterization, cayley_inverse, cayley_tensor
+from .kinematics import dcay, dcay_inv, dexp, dexp_inv  # Eq. 82/84/88/89, spatial convention
 from .quaternion import (
     DualQuaternion,
     dual_quaternion_from_dual_tensor,
@@ -35,6 +36,10 @@ __all__ = [
     "Parameterization",
     "Cayley",
     "Euler",
+    "dcay",
+    "dcay_inv",
+    "dexp",
+    "dexp_inv",
     "DualNumber",
     "DualVector",
     "DualTensor",

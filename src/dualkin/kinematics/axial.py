@@ -16,27 +16,34 @@ from ..algebra import DualNumber, DualTensor, DualVector
 __all__ = ["AxialTensor", "apply_arrays", "constant"]
 
 
-_I1 = [1, 2, 0]
-_I2 = [2, 0, 1]
+#: the Levi-Civita symbol ε_ijk: (a × b)_i = ε_ijk a_j b_k
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+_LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
+_LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a × b on arrays (…, 3) (faster than np.cross on small batches)."""
-    return a[..., _I1] * b[..., _I2] - a[..., _I2] * b[..., _I1]
+    """a × b on arrays (…, 3) broadcasting (one einsum: much faster than np.cross on small
+    batches)."""
+    return np.einsum("ijk,...j,...k->...i", _LEVI_CIVITA, a, b)
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.einsum("...i,...i->...", a, b)
 
 
 def apply_arrays(ar, ad, br, bd, cr, cd, vr, vd, xr, xd):
     """(a I + b ṽ + c **v**⊗**v**) **x** on raw arrays: coefficients of batch shape, vectors
     ``(…, 3)``; returns (real, dual) arrays. The hot path of the integrators."""
-    vr, vd, xr, xd = np.broadcast_arrays(vr, vd, xr, xd)
-    C = _cross(np.stack([vr, vr, vd]), np.stack([xr, xd, xr]))
-    dr = np.sum(vr * xr, -1)
-    dd = np.sum(vr * xd + vd * xr, -1)
+    c_r = _cross(vr, xr)
+    c_d = _cross(vr, xd) + _cross(vd, xr)
+    dr = _dot(vr, xr)
+    dd = _dot(vr, xd) + _dot(vd, xr)
     a_r, a_d, b_r, b_d = ar[..., None], ad[..., None], br[..., None], bd[..., None]
     k_r = (cr * dr)[..., None]
     k_d = (cr * dd + cd * dr)[..., None]
-    real = a_r * xr + b_r * C[0] + k_r * vr
-    dual = a_r * xd + a_d * xr + b_r * (C[1] + C[2]) + b_d * C[0] + k_r * vd + k_d * vr
+    real = a_r * xr + b_r * c_r + k_r * vr
+    dual = a_r * xd + a_d * xr + b_r * c_d + b_d * c_r + k_r * vd + k_d * vr
     return real, dual
 
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..algebra import DualVector
-from ..cayley import Cayley, Euler
+from ..cayley import Cayley, CaymParameterization, Euler
 from ..quaternion import DualQuaternion
 from .dcay import chart_margin_from_phi, dcay_inv_kernel
 from .tangent import apply_operator, as_parameterization, operator_functions
@@ -80,6 +80,7 @@ class Chart:
         self.name = self.param.name
         self._inverse = operator_functions(self.param)[1]
         self._cayley_n = self.param.n if type(self.param) is Cayley else None
+        self._caym = isinstance(self.param, CaymParameterization) and self._cayley_n is None
 
     def __repr__(self) -> str:
         return f"Chart({self.param!r}, switching={self.mode!r})"
@@ -122,8 +123,49 @@ class Chart:
                 v.real, v.dual, twist.real, twist.dual, n, frame == "body"
             )
             return DualVector._new(real, dual), chart_margin_from_phi(phi, n)
+        if self._caym:
+            return self._caym_rate_and_margin(v, twist, frame)
         margin = self.margin(v)
         return apply_operator(self._inverse(self.param, v), twist, frame == "body"), margin
+
+    def _caym_rate_and_margin(self, v: DualVector, twist: DualVector, frame: str):
+        """caym members: **v̇** = J⁻¹ dcay_n⁻¹(**w**) **ω** (spatial) or dcay_n^{−T}(**w**) J⁻¹ **ω**_B
+        (body; J⁻¹ = a I + (2aa′/(a − 2a′Y)) **v**⊗**v** is symmetric), **w** = **v**/a, on raw
+        arrays; the margin is that of **w** (the member's ``singularity_margin``)."""
+        param = self.param
+        n = param.n
+        vr, vd = v.real, v.dual
+        Y = v.squared_norm()
+        inside = np.sqrt(Y.real) < param.radius
+        if not inside.all():
+            raise ValueError(f"{param.name}: coordinates outside the domain |Re v| < {param.radius}")
+        a = param.a(Y)
+        da = param.da_dY(Y)
+        ar, ad = a.real, a.dual
+        if not (np.isfinite(ar).all() and (ar != 0).all()):
+            raise ValueError(f"{param.name}: the scale a(v·v) is 0 or not finite")
+        ia = 1.0 / ar
+        wr = vr * ia[..., None]
+        wd = (vd - vr * (ad * ia)[..., None]) * ia[..., None]
+        radial = a - da * Y * 2.0
+        gam = a * da * 2.0 / radial
+        gr, gd = gam.real, gam.dual
+
+        def j_inv(xr, xd):
+            dr = np.einsum("...i,...i->...", vr, xr)
+            dd = np.einsum("...i,...i->...", vr, xd) + np.einsum("...i,...i->...", vd, xr)
+            kr, kd = (gr * dr)[..., None], (gr * dd + gd * dr)[..., None]
+            real = ar[..., None] * xr + kr * vr
+            dual = ar[..., None] * xd + ad[..., None] * xr + kr * vd + kd * vr
+            return real, dual
+
+        if frame == "spatial":
+            ur, ud, phi = dcay_inv_kernel(wr, wd, twist.real, twist.dual, n, False)
+            real, dual = j_inv(ur, ud)
+        else:
+            xr, xd = j_inv(twist.real, twist.dual)
+            real, dual, phi = dcay_inv_kernel(wr, wd, xr, xd, n, True)
+        return DualVector._new(real, dual), chart_margin_from_phi(phi, n)
 
     # --- switching ---------------------------------------------------------------------------
     def switch(
@@ -132,21 +174,26 @@ class Chart:
         mask: np.ndarray,
         reference: DualQuaternion | None,
         frame: str,
+        pose: DualQuaternion | None = None,
     ) -> tuple[DualVector, DualQuaternion | None]:
-        """New (coordinates, reference) where ``mask``; the pose is unchanged."""
+        """New (coordinates, reference) where ``mask``; the pose is unchanged.
+
+        ``pose`` (optional) is the pose itself, used instead of recomputing it from ``v``
+        (at the start, where ``v`` may be the ill-conditioned coordinates of a bad branch).
+        """
         if self.mode == "reflect":
             safe = _where(mask, v, DualVector._new(np.ones_like(v.real), np.zeros_like(v.dual)))
             mag = safe.magnitude()
             reflected = safe * (1.0 - 2.0 * np.pi / mag)
             return _where(mask, reflected, v), reference
         if self.mode == "branch":
-            q = self.pose(v, None, frame)
+            q = self.pose(v, None, frame) if pose is None else pose
             best = self.param.from_dual_quaternion(q, "auto")
             return _where(mask, best, v), reference
         if self.mode == "recenter":
             if reference is None:
                 reference = DualQuaternion.identity(v.batch_shape)
-            here = self.pose(v, reference, frame)
+            here = self.pose(v, reference, frame) if pose is None else pose
             ref = _where_q(mask, here, reference)
             zero = self.param.from_dual_quaternion(DualQuaternion.identity(v.batch_shape), 0)
             return _where(mask, zero, v), ref

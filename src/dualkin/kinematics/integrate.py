@@ -272,13 +272,32 @@ class _Run:
         self.branches: list[np.ndarray] = []
         self.events: list[tuple] = []
         self.reference: DualQuaternion | None = None
+        self._last_twist = None
+        self.margin_now = math.inf
         self.n_steps = 0
         self.n_rejected = 0
         self.max_drift = 0.0
 
     # --- the right-hand side -------------------------------------------------------------------
     def f(self, t: float, y: np.ndarray) -> np.ndarray:
-        return self.model.derivative(y, self.source(t), self.frame)
+        w = self.source(t)
+        self._last_twist = (t, w)
+        return self.model.derivative(y, w, self.frame)
+
+    def step_cap(self, t: float) -> float:
+        """Minimal forms: the largest step that cannot reach the chart's singular set.
+
+        The margin is a rotation angle and the pose turns at most at |ω| (Eq. 77:
+        α̇ = **ω**·**u**), so over a step h it falls by at most ≈ h·max|ω|: a step is kept to
+        (margin − reject margin)/max|ω|. Stages are checked too (:class:`MinimalForm`).
+        """
+        if not self.model.minimal:
+            return math.inf
+        last = self._last_twist
+        w = last[1] if last is not None and last[0] == t else self.source(t)
+        speed = float(np.max(np.linalg.norm(w.real, axis=-1), initial=0.0))
+        room = self.margin_now - self.model.reject_margin
+        return math.inf if speed == 0.0 else max(room, 0.0) / speed
 
     # --- start, record, after each step -----------------------------------------------------
     def start(self, q0: DualQuaternion, branch, t0: float) -> np.ndarray:
@@ -295,10 +314,9 @@ class _Run:
                 if chart.mode != "recenter":
                     raise
                 # no finite coordinates of the pose itself: start on a chart centred on it
-                self.reference = q0
-                v = chart.initial(DualQuaternion.identity(q0.batch_shape), 0, self.frame)
+                v = DualVector._new(np.full(q0.batch_shape + (3,), np.inf), np.zeros(q0.batch_shape + (3,)))
             y = model.pack(v)
-            y = self._switch(y, t0)
+            y = self._switch(y, t0, pose=q0)
         self._record(t0, y)
         return y
 
@@ -310,12 +328,13 @@ class _Run:
             if self.reference is not None:
                 self.refs.append(self.reference)
 
-    def _switch(self, y: np.ndarray, t: float) -> np.ndarray:
+    def _switch(self, y: np.ndarray, t: float, pose: DualQuaternion | None = None) -> np.ndarray:
         chart = self.model.chart
         v = self.model.unpack(y)
-        margin = chart.margin(v)
-        mask = margin < self.switch_margin
+        margin = np.nan_to_num(chart.margin(v), nan=0.0) if pose is not None else chart.margin(v)
+        mask = ~(margin >= self.switch_margin)
         if not mask.any():
+            self.margin_now = float(np.min(margin, initial=math.inf))
             return y
         if chart.mode == "none":
             raise ValueError(
@@ -323,8 +342,8 @@ class _Run:
                 f" rad from the chart's singular set (< switch_margin = {self.switch_margin:.3g})"
                 " and switching='none'; use switching='auto' to switch chart"
             )
-        b_from = chart.branch(v)
-        v_new, self.reference = chart.switch(v, mask, self.reference, self.frame)
+        b_from = chart.branch(_finite(v))
+        v_new, self.reference = chart.switch(v, mask, self.reference, self.frame, pose)
         m_new = chart.margin(v_new)
         if np.any(mask & (m_new < self.switch_margin)):  # pragma: no cover - a chart bug
             raise RuntimeError(
@@ -332,6 +351,7 @@ class _Run:
                 f" away from the singular set (margin {float(m_new[mask].min()):.3g})"
             )
         b_to = chart.branch(v_new)
+        self.margin_now = float(np.min(np.where(mask, m_new, margin), initial=math.inf))
         idx = np.argwhere(mask) if mask.ndim else np.zeros((1, 0), dtype=np.int64)
         self.events.append(
             (t, idx, b_from[mask], b_to[mask], margin[mask], m_new[mask], chart.mode)
@@ -357,6 +377,14 @@ class _Run:
         h = (t1 - t0) / n
         for k in range(n):
             t = t0 + k * h
+            cap = self.step_cap(t)
+            if abs(h) > cap:
+                raise ValueError(
+                    f"integrate: the RK4 step h = {h!r} from t = {t!r} is too large to stay clear"
+                    f" of the singular set of the {self.model.name} chart: the pose may turn by"
+                    f" |ω|·h, more than the {self.margin_now:.3g} rad margin left; use a step below"
+                    f" {cap:.3g} or method='dopri5'"
+                )
             try:
                 y_new, _, _ = rk_step(self.f, t, y, h, tableau)
             except StageFailure as exc:
@@ -386,6 +414,8 @@ class _Run:
                     " loosen rtol/atol or raise max_steps"
                 )
             remaining = abs(t1 - t)
+            h = min(h, 0.5 * self.step_cap(t))
+            self._check_underflow(h, t)
             last = h >= remaining * (1.0 - 1e-12)
             hs = direction * (remaining if last else h)
             try:
@@ -477,6 +507,11 @@ class _Run:
             max_drift=drift,
             constraint=constraint,
         )
+
+
+def _finite(v: DualVector) -> DualVector:
+    """``v`` with non-finite entries replaced by 0 (for labels of unusable start coordinates)."""
+    return DualVector._new(np.nan_to_num(v.real, posinf=0.0, neginf=0.0), v.dual)
 
 
 def _continuous_sign(q: DualQuaternion) -> DualQuaternion:
