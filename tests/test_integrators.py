@@ -151,13 +151,23 @@ A20 = pin.Motion(np.array([0.5, 0.2, -1.0]), 4 * np.pi * AXIS)  # 20 turns in 10
 B20 = pin.Motion(np.array([0.3, 0.0, 0.1]), np.array([0.2, 0.1, -0.1]))
 
 
+M0B = pin.exp6(pin.Motion(np.array([-2.0, 0.5, 1.0]), np.array([2.0, -1.0, 0.5])))
+
+
 @pytest.mark.parametrize("n", range(1, 7))
 def test_twenty_revolutions_in_cayley_coordinates(n):
-    """20 full turns while translating: bounded coordinates, branch history, final pose ≤ 1e-8."""
-    M20, W20, _ = product_motion(A20, B20, M0)
+    """20 full turns while translating, for a batch of two initial poses that switch chart at
+    different times: bounded coordinates, branch history, final pose ≤ 1e-8."""
+    motions = [product_motion(A20, B20, M) for M in (M0, M0B)]
+
+    def twist(t):
+        return np.stack([m[1](t) for m in motions])
+
     T = 10.0
-    r = integrate(W20, M0, (0.0, T), Cayley(n), rtol=1e-10, atol=1e-10)
-    assert pose_error(r.final_pose, dq(M20(T))) <= INTEGRATION_FINAL_POSE
+    start = np.stack([M0.homogeneous, M0B.homogeneous])
+    r = integrate(twist, start, (0.0, T), Cayley(n), rtol=1e-10, atol=1e-10)
+    final = dq(np.stack([m[0](T).homogeneous for m in motions]))
+    assert pose_error(r.final_pose, final) <= INTEGRATION_FINAL_POSE
     member = Cayley(n)
     margins = member.singularity_margin(r.coordinates)
     assert margins.min() >= 0.5 * np.pi  # the switch margin: never near the singular set
@@ -167,7 +177,13 @@ def test_twenty_revolutions_in_cayley_coordinates(n):
     assert np.all(np.linalg.norm(r.coordinates.dual, axis=-1) <= 2.0 * (1.0 + translation))
     kinds = {e.kind for e in r.switches}
     assert kinds == ({"recenter"} if n == 1 else {"branch"})
-    assert len(r.switches) >= (40 if n == 1 else 10)  # at least one switch per 2 (or ½) turns
+    # each element switches on its own: the first (rotation angle growing with the turns) at
+    # least once per 2 (n = 1: ½) turns; the second starts turned by 2.3 rad about an axis
+    # oblique to ω, so its rotation angle oscillates instead of growing: only a few switches
+    first = [e.time for e in r.switches if e.index == (0,)]
+    second = [e.time for e in r.switches if e.index == (1,)]
+    assert len(first) >= (40 if n == 1 else 10) and len(second) >= 1
+    assert set(first) != set(second)
     if n > 1:
         # labels: the coordinates are the pose's branch `label` (cayley_inverse of the pose)
         idx = np.arange(0, len(r.times), 7)

@@ -55,6 +55,9 @@ class IntegrationResult:
         n_steps, n_rejected, n_evaluations: accepted steps, rejected steps, twist evaluations.
         max_drift: non-minimal forms: the largest constraint defect a step produced before its
             projection (0 if ``project=False``), else ``None``.
+        constraint: non-minimal forms: the constraint defect of every stored state, ``(T, *B)``
+            (|r|² − 1 and ⟨r, s⟩ for dual quaternions, **R****R**ᵀ − I and det − 1 for dual
+            tensors), else ``None``; see :meth:`constraint_defect`.
     """
 
     form: str
