@@ -6,7 +6,8 @@ Every chart has a singular set — Cayley-n: |**v**| → ∞ and q_n = 0 (rotati
 rotating body reaches after at most one or two turns. The integrator therefore watches the
 member's ``singularity_margin`` (the rotation angle, in radians, the pose can still turn
 before the chart degenerates; comparable across members) and, when it drops below
-``switch_margin``, re-expresses the *same pose* in a chart far from its singular set:
+``switch_margin`` (π/2 by default, 3π/4 for re-centred charts), re-expresses the *same pose*
+in a chart far from its singular set:
 
 * ``"branch"`` (Cayley-n / caym with n ≥ 2): the best shadow branch,
   ``from_dual_quaternion(q, branch="auto")`` (margin ≥ π afterwards);

@@ -164,7 +164,7 @@ def integrate(
     rtol: float = 1e-10,
     atol: float = 1e-12,
     switching: str = "auto",
-    switch_margin: float = 0.5 * np.pi,
+    switch_margin: float | None = None,
     branch=0,
     project: bool = True,
     max_steps: int = 1_000_000,
@@ -192,8 +192,11 @@ def integrate(
             ``"reflect"``, ``"recenter"``, ``"none"`` (:mod:`dualkin.kinematics.charts`).
         switch_margin: switch chart when the member's ``singularity_margin`` (the rotation
             angle left before the chart degenerates, radians) drops below this; in (0, π).
-            Stages closer than ``switch_margin / 4`` to the singular set are never evaluated
-            (the step is rejected, or for RK4 an error asks for a smaller step).
+            Default π/2, and 3π/4 for re-centred charts (the Gibbs vector stays in
+            |v| ≤ tan(π/8), where it is nearly linear: fewer, never rejected steps). No step
+            is taken that could turn the pose closer than ``switch_margin / 4`` to the
+            singular set, nor a stage evaluated there (the step is shortened or rejected; for
+            RK4 an error asks for a smaller step).
         branch: initial branch of minimal forms (int, int array of batch shape or "auto").
         project: project non-minimal forms onto their constraint after each step.
         max_steps: bound on accepted + rejected steps.
@@ -223,6 +226,12 @@ def integrate(
         step = _positive(step, "step")
     rtol = _positive(rtol, "rtol")
     atol = _positive(atol, "atol")
+    if switching not in SWITCHING_MODES:
+        raise ValueError(f"switching must be one of {SWITCHING_MODES}, got {switching!r}")
+    if switch_margin is None:
+        model = _resolve_form(form, switching, 0.0)
+        recentred = model.minimal and model.chart.mode == "recenter"
+        switch_margin = 0.75 * np.pi if recentred else 0.5 * np.pi
     switch_margin = _positive(switch_margin, "switch_margin")
     if switch_margin >= np.pi:
         raise ValueError(
@@ -231,8 +240,6 @@ def integrate(
         )
     if isinstance(max_steps, bool) or not isinstance(max_steps, numbers.Integral) or max_steps < 1:
         raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
-    if switching not in SWITCHING_MODES:
-        raise ValueError(f"switching must be one of {SWITCHING_MODES}, got {switching!r}")
     model = _resolve_form(form, switching, 0.25 * switch_margin)
 
     q0 = _initial_pose(pose0)
