@@ -177,12 +177,13 @@ def test_twenty_revolutions_in_cayley_coordinates(n):
     assert np.all(np.linalg.norm(r.coordinates.dual, axis=-1) <= 2.0 * (1.0 + translation))
     kinds = {e.kind for e in r.switches}
     assert kinds == ({"recenter"} if n == 1 else {"branch"})
-    # each element switches on its own: the first (rotation angle growing with the turns) at
-    # least once per 2 (n = 1: ½) turns; the second starts turned by 2.3 rad about an axis
-    # oblique to ω, so its rotation angle oscillates instead of growing: only a few switches
+    # each element switches on its own. The pose's rotation angle grows at α̇ = ω·u (Eq. 77):
+    # fast while the axis u is near ω, then the body-side rotation tilts u and α oscillates, so
+    # the first element needs ≈ one switch per turn for 10 turns (n = 1: one per ¼ turn) and
+    # the second, started turned by 2.3 rad about an oblique axis, only a few
     first = [e.time for e in r.switches if e.index == (0,)]
     second = [e.time for e in r.switches if e.index == (1,)]
-    assert len(first) >= (40 if n == 1 else 10) and len(second) >= 1
+    assert len(first) >= (100 if n == 1 else 8) and len(second) >= 1
     assert set(first) != set(second)
     if n > 1:
         # labels: the coordinates are the pose's branch `label` (cayley_inverse of the pose)
