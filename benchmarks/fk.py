@@ -3,7 +3,8 @@
     PYTHONPATH=src python benchmarks/fk.py [--robots panda ur5 talos_full] [--sizes 1 100 10000 100000]
 
 For each robot and batch size N, both sides are measured in the same run, interleaved
-(dual, Pinocchio, dual, …), best of ``--repeat`` runs:
+(dual, Pinocchio, dual, …), best of ``--repeat`` (15) short runs each, so that both sides
+get the quiet moments of a shared machine:
 
 * ``pin FK``: ``for q in Q: pin.forwardKinematics(model, data, q)`` (all joints, data.oMi);
 * ``dual FK``: ``DualModel.forward_kinematics(Q)``: the unit dual quaternions of every
@@ -75,7 +76,7 @@ def bench_robot(name: str, sizes, repeat: int, seed: int, backend: str = "numpy"
         Q = random_configurations(model, n, rng=seed)
         V = random_velocities(model, n, rng=seed + 1)
         fns = callables(dm, model, data, Q, V, backend)
-        number = 2000 if n == 1 else max(1, 20_000 // n)
+        number = 2000 if n == 1 else max(1, 2_000 // n)
         for fn in fns.values():  # warm up (allocations, caches, compiled kernels)
             fn()
         t = dict.fromkeys(fns, np.inf)
@@ -91,7 +92,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--robots", nargs="+", default=["panda", "ur5", "talos_full"])
     ap.add_argument("--sizes", nargs="+", type=int, default=[1, 100, 10_000, 100_000])
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=15)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument(
         "--backend",

@@ -55,9 +55,31 @@ __all__ = [
     "DEFAULT_CHUNK_SIZE",
 ]
 
-#: batch elements processed per pass over the joints: keeps the working set in cache and
-#: the 8×8k matmuls below OpenBLAS's multithreading threshold (erratic on 2 shared cores)
-DEFAULT_CHUNK_SIZE = 2048
+#: batch elements processed per pass over the joints (keeps the working set in cache).
+#: Measured here: 3000–6000 are equally good, 2048 is 1.5–2× slower (power-of-two row
+#: strides alias in the caches), 8192 makes OpenBLAS go multithreaded (erratic on 2 shared
+#: cores, see :data:`BLAS_SINGLE_THREAD_MNK`).
+DEFAULT_CHUNK_SIZE = 4608
+
+#: every small matmul (m × k) @ (k × n) is split into column blocks with m·k·n below this,
+#: under OpenBLAS's multithreading threshold: its threads are slower than one core when
+#: another process shares the machine (measured: up to 30× slower at 8 × 16 × 8192)
+BLAS_SINGLE_THREAD_MNK = 600_000
+
+
+def small_matmul(A: np.ndarray, B: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``A @ B`` (broadcasting leading axes) in column blocks that keep OpenBLAS single-threaded."""
+    m, k = A.shape[-2:]
+    n = B.shape[-1]
+    lead = int(np.prod(np.broadcast_shapes(A.shape[:-2], B.shape[:-2]), dtype=np.int64))
+    cols = max(1, BLAS_SINGLE_THREAD_MNK // max(1, m * k * max(1, lead)))
+    if n <= cols:
+        return np.matmul(A, B, out=out)
+    if out is None:
+        out = np.empty(np.broadcast_shapes(A.shape[:-2], B.shape[:-2]) + (m, n))
+    for a in range(0, n, cols):
+        np.matmul(A, B[..., a : a + cols], out=out[..., a : a + cols])
+    return out
 
 #: accepted names of the reference frames (also ``pin.LOCAL`` etc.)
 REFERENCE_FRAMES = ("local", "world", "local_world_aligned")
@@ -478,7 +500,7 @@ def _run(dm, plan: _Plan, qT, vT, n, chunk):
     ws = np.empty(8 * plan.kmax * cmax)
     wv = np.empty(plan.kvmax * cmax) if vT is not None else None
     steps = plan.steps
-    matmul = np.matmul
+    matmul = small_matmul
     multiply = np.multiply
     for a in range(0, n, chunk):
         b = min(a + chunk, n)
@@ -519,7 +541,7 @@ def _run(dm, plan: _Plan, qT, vT, n, chunk):
                 if p == 0:
                     tout[...] = sq[i]
                 else:
-                    local = L @ c
+                    local = small_matmul(L, c)
                     tout[...] = act_inverse_rows(local, tw[p, :, a:b]) + sq[i]
     return buf, tw
 
@@ -537,6 +559,14 @@ class _LazyCoefficients:
             dm = self._dm
             self._coefs = _coefficients(dm, _plan(dm), self._qT, self._qT.shape[1], False)[0]
         return self._coefs[k]
+
+
+def _per_item_matmul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``A[f] @ B[f]`` for stacks ``(F, m, k)``, ``(F, k, n)``, single-threaded BLAS blocks."""
+    out = np.empty(A.shape[:-1] + (B.shape[-1],))
+    for f in range(A.shape[0]):
+        small_matmul(A[f], B[f], out=out[f])
+    return out
 
 
 # --- twist actions on components-first arrays ------------------------------------------------
@@ -646,7 +676,7 @@ class KinematicsResult:
         def compute():
             dm = self.model
             parent = self._joint_rows()[dm.frames_parent_joint]
-            return np.matmul(dm.frames_right_matrix, parent)
+            return _per_item_matmul(dm.frames_right_matrix, parent)
 
         return self._cached("frame_rows", compute)
 
@@ -661,7 +691,7 @@ class KinematicsResult:
                 nodes = np.flatnonzero(dm.nodes_joint == j)
                 acc = None
                 for k in nodes:
-                    loc = dm.local_matrix[k] @ self._coefs[k]
+                    loc = small_matmul(dm.local_matrix[k], self._coefs[k])
                     acc = loc if acc is None else dqmul(acc, loc)
                 out[j] = acc
             return out
@@ -730,7 +760,7 @@ class KinematicsResult:
 
         def local():
             parent = self._joint_twist_rows()[dm.frames_parent_joint]
-            return np.matmul(dm.frames_act_inv, parent)
+            return _per_item_matmul(dm.frames_act_inv, parent)
 
         loc = self._cached("ft_local", local)
         if ref == "local":
