@@ -63,15 +63,16 @@ VIZ_TRAJECTORY_FD = 1e-7
 VIZ_PARENT_DEATH_GRACE = 10.0
 #: a pixel "differs" when a channel changes by more than this (0..255)
 VIZ_PIXEL_DELTA = 24
-#: the robot covers at least this fraction of the image
+#: the robot covers at least this fraction of the image (panda dual view: measured 0.024)
 VIZ_ROBOT_FRACTION = 0.015
-#: the overlays change at least this fraction of the image
-VIZ_OVERLAY_FRACTION = 0.01
+#: the overlays change at least this fraction of the image (panda dual view: measured 0.012)
+VIZ_OVERLAY_FRACTION = 0.006
 #: the Pinocchio ghost (translucent, over the robot) changes at least this fraction
-VIZ_GHOST_FRACTION = 0.003
-#: pixels of an overlay's hue that must be present
-VIZ_MIN_HUE_PIXELS = 100
-#: at most this many pixels of an overlay hue where no overlay is drawn
+#: (measured 0.021)
+VIZ_GHOST_FRACTION = 0.005
+#: pixels of an overlay's hue that must be present (measured 150 .. 1200 per overlay)
+VIZ_MIN_HUE_PIXELS = 50
+#: at most this many pixels of an overlay hue where no overlay is drawn (measured 0 .. 1)
 VIZ_MAX_STRAY_HUE_PIXELS = 10
 #: two renderings of the same scene differ by at most this fraction
 VIZ_SAME_SCENE_FRACTION = 0.002

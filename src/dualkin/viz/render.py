@@ -29,6 +29,7 @@ import shutil
 import signal
 import subprocess
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -151,6 +152,35 @@ def _import_playwright():
                           "(pip install playwright; its browser download is not needed: "
                           "Debian's chromium is used)") from exc
     return sync_playwright
+
+
+class _SharedPlaywright:
+    """One Playwright driver per thread, shared by every open :class:`Browser` of the thread
+    (Playwright's sync API refuses a second ``sync_playwright().start()`` while one runs:
+    "using Playwright Sync API inside the asyncio loop"); stopped with the last browser."""
+
+    _local = threading.local()
+
+    @classmethod
+    def acquire(cls):
+        st = cls._local
+        if getattr(st, "count", 0) == 0:
+            st.pw = _import_playwright()().start()
+            st.count = 0
+        st.count += 1
+        return st.pw
+
+    @classmethod
+    def active(cls) -> bool:
+        return getattr(cls._local, "count", 0) > 0
+
+    @classmethod
+    def release(cls) -> None:
+        st = cls._local
+        st.count -= 1
+        if st.count == 0:
+            pw, st.pw = st.pw, None
+            pw.stop()
 
 
 def _in_event_loop() -> bool:
@@ -278,12 +308,12 @@ class Browser:
         self.timeout = float(timeout)
         self.hide_controls = hide_controls
         self.executable = find_chromium(executable)
-        sync_playwright = _import_playwright()
+        _import_playwright()
         self._profile = tempfile.mkdtemp(prefix=PROFILE_PREFIX)
         self._pw = None
         self._context = None
         try:
-            self._pw = sync_playwright().start()
+            self._pw = _SharedPlaywright.acquire()
             self._context = self._pw.chromium.launch_persistent_context(
                 self._profile, executable_path=self.executable, headless=True,
                 args=list(CHROMIUM_FLAGS) + list(extra_args),
@@ -335,7 +365,7 @@ class Browser:
             self._context = None
             try:
                 if self._pw is not None:
-                    self._pw.stop()
+                    _SharedPlaywright.release()
             finally:
                 self._pw = None
                 shutil.rmtree(self._profile, ignore_errors=True)
@@ -364,7 +394,8 @@ def render_png(html_path, png_path, width: int = 800, height: int = 600,
     _check_writable(png_path)
     if method == "auto":
         # Playwright's sync API refuses to run inside a running asyncio loop (Jupyter)
-        method = "cli" if _in_event_loop() else "playwright"
+        # (an open Browser's own driver loop is fine: it is shared)
+        method = "cli" if _in_event_loop() and not _SharedPlaywright.active() else "playwright"
         try:
             _import_playwright()
         except RenderError:

@@ -115,12 +115,30 @@ def joint_screw_axes(model, joint_placements) -> list[tuple[int, np.ndarray, np.
     return out
 
 
-def auto_camera(points) -> np.ndarray:
-    """A camera position seeing ``points`` (N, 3) from the front-right, above, looking at
-    the world origin (meshcat 0.3.2's fixed orbit target)."""
+def auto_camera(points, direction=(1.0, 0.75, 0.6), half_angle: float = 0.45) -> np.ndarray:
+    """A camera position seeing ``points`` (N, 3) from ``direction`` (front-right, above),
+    looking at the world origin (meshcat 0.3.2's fixed orbit target): the nearest distance
+    at which every point is within ``half_angle`` radians of the view axis (meshcat's
+    vertical field of view is 75°, so 0.45 rad leaves a margin)."""
+    d = unit(direction)
     P = np.asarray(points, dtype=float).reshape(-1, 3)
-    reach = float(np.max(np.linalg.norm(P, axis=1))) if len(P) else 1.0
-    return unit([1.0, 0.85, 0.55]) * max(1.0, 1.8 * reach)
+    if len(P) == 0:
+        return 2.0 * d
+    reach = float(np.max(np.linalg.norm(P, axis=1)))
+    cos_max = np.cos(half_angle)
+
+    def fits(L: float) -> bool:
+        rel = P - L * d
+        cosines = (rel @ -d) / np.maximum(np.linalg.norm(rel, axis=1), 1e-12)
+        return bool(np.all(cosines >= cos_max))
+
+    lo, hi = max(reach, 0.1), max(reach, 0.1) * 2
+    while not fits(hi) and hi < 1e3:
+        hi *= 2
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if fits(mid) else (mid, hi)
+    return hi * d
 
 
 #: overlay name → colour (distinct hues, so the browser tests can find each one)
@@ -128,7 +146,7 @@ OVERLAY_COLORS = {
     "joint_axes": 0xFFD700,          # gold, hue 51°
     "displacement_axis": 0xFF00FF,   # magenta, 300°
     "twist": 0x00E0E0,               # cyan, 180°
-    "ee_path": 0xFF8000,             # orange, 30°
+    "ee_path": 0xFF7000,             # orange, 26°
     "branch_switches": 0x80FF00,     # chartreuse, 90°
 }
 #: the ghost's colour (a translucent blue: Pinocchio placements, drawn over the dual-FK robot)
@@ -177,7 +195,7 @@ def draw_scene(viewer: Viewer, scene: DualScene, *, ghost: bool = True, overlays
     ghost_visual = None
     if ghost:
         ghost_visual = viewer.add_robot(scene.model, scene.ghost_model, name="ghost",
-                                        color=GHOST_COLOR, opacity=0.45,
+                                        color=GHOST_COLOR, opacity=0.35,
                                         joint_placements=scene.ghost_placements[0])
         paths["ghost"] = ghost_visual.path
     tracks: dict[str, np.ndarray] = {}
@@ -187,7 +205,7 @@ def draw_scene(viewer: Viewer, scene: DualScene, *, ghost: bool = True, overlays
             pitch = ax.pitch if np.isfinite(ax.pitch) else np.inf
             paths[name] = viewer.draw_screw_axis(
                 name, ax.local_point, ax.local_direction, pitch, length=0.45 * s,
-                radius=0.005 * s, helix_radius=0.035 * s, turns=1.0,
+                radius=0.008 * s, helix_radius=0.035 * s, turns=1.0,
                 color=OVERLAY_COLORS["joint_axes"])
             viewer.set_overlay_pose(name, oMi[0, ax.joint])
             if scene.animated:
@@ -197,17 +215,17 @@ def draw_scene(viewer: Viewer, scene: DualScene, *, ghost: bool = True, overlays
         if ds is not None:
             point, u, pitch = ds
             paths["displacement_axis"] = viewer.draw_screw_axis(
-                "displacement_axis", point, u, pitch, length=1.6 * s, radius=0.006 * s,
+                "displacement_axis", point, u, pitch, length=1.6 * s, radius=0.009 * s,
                 helix_radius=0.06 * s, turns=1.5, color=OVERLAY_COLORS["displacement_axis"])
     if "twist" in wanted:
         ts = scene.twist_screw(0)
         if ts is not None:
             point, u, angular, linear = ts
             paths["twist"] = viewer.draw_twist(
-                "twist", point, u, angular, linear, length=1.6 * s, radius=0.006 * s,
+                "twist", point, u, angular, linear, length=1.6 * s, radius=0.009 * s,
                 scale_angular=1.0, scale_linear=0.3, arc_radius=0.08 * s,
                 color=OVERLAY_COLORS["twist"])
-    triad = 0.14 * s
+    triad = 0.16 * s
     if scene.animated:
         if "ee_cayley" in wanted and scene.cayley_placements is not None:
             paths["ee_cayley"] = viewer.draw_triad("ee_cayley", scene.cayley_placements[0],
@@ -216,11 +234,11 @@ def draw_scene(viewer: Viewer, scene: DualScene, *, ghost: bool = True, overlays
         if "ee_path" in wanted and scene.cayley_path is not None:
             paths["ee_path"] = viewer.draw_path("ee_path", scene.cayley_path,
                                                 color=OVERLAY_COLORS["ee_path"],
-                                                radius=0.004 * s)
+                                                radius=0.006 * s)
         if "branch_switches" in wanted and scene.switches:
             paths["branch_switches"] = viewer.draw_markers(
                 "branch_switches", np.array([m.position for m in scene.switches]),
-                color=OVERLAY_COLORS["branch_switches"], radius=0.02 * s)
+                color=OVERLAY_COLORS["branch_switches"], radius=0.035 * s)
         viewer.animate(robot, oMi, fps=scene.fps, ghost=ghost_visual,
                        ghost_joint_placements=scene.ghost_placements if ghost else None,
                        ee_placements=scene.ee_placements if "ee" in wanted else None,

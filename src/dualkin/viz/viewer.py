@@ -179,8 +179,14 @@ class Viewer:
 
     # -- scene settings -------------------------------------------------------------------
     def set_camera(self, position, *, zoom: float | None = None) -> None:
-        """Put the camera at world ``position`` (z up), looking at the world origin."""
+        """Put the camera at world ``position`` (z up), looking at the world origin.
+
+        (meshcat 0.3.2 has no camera-target command and its orbit controls look at the world
+        origin: translating the camera group does not move what it looks at — three.js'
+        ``lookAt`` takes world coordinates — checked in Chromium.)"""
         p = np.asarray(position, dtype=float).reshape(3)
+        if not np.all(np.isfinite(p)) or np.linalg.norm(p) < 1e-9:
+            raise ValueError(f"camera position must be finite and away from the origin, got {p}")
         node = self.vis[CAMERA_PATH]
         node.set_property("position", [float(p[0]), float(p[2]), float(-p[1])])
         if zoom is not None:
