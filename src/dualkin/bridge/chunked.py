@@ -1,0 +1,284 @@
+"""Chunked batched FK: any number of configurations in bounded memory, with a progress bar.
+
+:func:`forward_kinematics_chunked` runs the batched dual FK (the compiled kernel of
+:mod:`dualkin.bridge.fast`, or the numpy reference) chunk by chunk over
+
+* an array of configurations ``(N, nq)`` (a ``np.memmap`` works: it is read chunk by
+  chunk), or
+* a *sampler* ``q(start, stop) -> (stop − start, nq)`` with ``n=N``, so that the
+  configurations themselves never exist all at once (workspace sampling, dataset
+  generation of 10⁷ poses),
+
+and keeps only what is asked for: the placements (unit dual quaternions
+``[r_w, r_x, r_y, r_z, s_w, s_x, s_y, s_z]``) and LOCAL twists (ω, v) of chosen joints or
+frames, as ``(N, k, 8)`` / ``(N, k, 6)`` arrays (optionally written into arrays the caller
+gives, e.g. memmaps), and/or whatever a callback ``reduce(result, start, stop)`` returns
+per chunk (``result`` is a :class:`~dualkin.bridge.fk.KinematicsResult` over the chunk whose
+buffers are reused for the next chunk: copy what you keep).
+
+Memory: the kernel's buffers are allocated once and reused; their size is bounded by
+``chunk_bytes`` (default 64 MB, :func:`default_chunk_size`). Peak memory is that, one chunk
+of q (and v), plus the outputs asked for (``N·k·8·8`` bytes for k placements): 10⁷ panda
+configurations with the end-effector placement kept stay under 1 GB
+(``benchmarks/fk_scaling.py`` measures it).
+
+``progress=True`` shows a tqdm bar (``pip install tqdm``, in the ``fast`` extra) over the
+configurations; ``progress`` may also be a callable ``progress(done, total)``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .model import DualModel
+
+__all__ = [
+    "ChunkedResult",
+    "default_chunk_size",
+    "forward_kinematics_chunked",
+    "DEFAULT_CHUNK_BYTES",
+]
+
+#: default budget of the reused per-chunk buffers
+DEFAULT_CHUNK_BYTES = 64 * 2**20
+
+
+def _bytes_per_configuration(dm: DualModel, with_v: bool, frames: bool) -> int:
+    rows = 8 + (6 if with_v else 0)
+    per = dm.n_nodes * rows + (dm.nframes * rows if frames else 0) + dm.nq + dm.nv
+    return 8 * per
+
+
+def default_chunk_size(dm: DualModel, with_v: bool = True, frames: bool = False,
+                       chunk_bytes: int = DEFAULT_CHUNK_BYTES) -> int:
+    """Configurations per chunk so that the reused buffers stay within ``chunk_bytes``.
+
+    A multiple of 4096 between 4096 and 262144 (the kernel's blocks are 64 wide; a chunk
+    of a few thousand keeps the per-call overhead below 1 %).
+    """
+    c = chunk_bytes // max(1, _bytes_per_configuration(dm, with_v, frames))
+    return int(min(262144, max(4096, (c // 4096) * 4096)))
+
+
+@dataclass
+class ChunkedResult:
+    """What :func:`forward_kinematics_chunked` kept.
+
+    Attributes:
+        n: number of configurations.
+        joints, frames: indices of the kept joints / frames.
+        joint_placements: ``(n, len(joints), 8)`` [r; s] (w, x, y, z), == ``data.oMi``.
+        joint_twists: ``(n, len(joints), 6)`` LOCAL (ω, v) (with v), == ``data.v``.
+        frame_placements: ``(n, len(frames), 8)`` == ``data.oMf``.
+        frame_twists: ``(n, len(frames), 6)`` LOCAL, == ``getFrameVelocity(LOCAL)``.
+        reduced: the list of ``reduce`` return values, one per chunk.
+        chunk_size, chunks, backend, seconds (wall time of the whole run),
+        seconds_fk (time inside the FK calls only).
+    """
+
+    n: int
+    joints: np.ndarray
+    frames: np.ndarray
+    joint_placements: np.ndarray | None = None
+    joint_twists: np.ndarray | None = None
+    frame_placements: np.ndarray | None = None
+    frame_twists: np.ndarray | None = None
+    reduced: list = field(default_factory=list)
+    chunk_size: int = 0
+    chunks: int = 0
+    backend: str = ""
+    seconds: float = 0.0
+    seconds_fk: float = 0.0
+
+
+def _indices(sel, lookup, count: int, what: str) -> np.ndarray:
+    if sel is None:
+        return np.zeros(0, dtype=np.int64)
+    if isinstance(sel, str) and sel == "all":
+        return np.arange(count, dtype=np.int64)
+    if isinstance(sel, (str, int, np.integer)):
+        sel = [sel]
+    out = np.array([lookup(s) for s in sel], dtype=np.int64)
+    if out.ndim != 1:
+        raise ValueError(f"{what} must be 'all', a name/index or a list of them, got {sel!r}")
+    return out
+
+
+def _source(x, n, name: str, width: int, dm: DualModel):
+    """(n, fetch(start, stop)) for an array or a sampler."""
+    if x is None:
+        return n, None
+    if callable(x):
+        if n is None:
+            raise ValueError(f"{name} is a sampler {name}(start, stop): give n=, the number of"
+                             " configurations")
+        return int(n), x
+    arr = x
+    if not hasattr(arr, "shape") or arr.ndim != 2 or arr.shape[1] != width:
+        shape = getattr(arr, "shape", None)
+        raise ValueError(
+            f"{name} must be an array of shape (N, {width}) for robot '{dm.name}' or a sampler"
+            f" {name}(start, stop), got shape {shape}"
+        )
+    if n is not None and int(n) != arr.shape[0]:
+        raise ValueError(f"n={n} but {name} has {arr.shape[0]} rows")
+    return arr.shape[0], (lambda a, b: arr[a:b])
+
+
+def _progress_bar(progress, total: int):
+    if progress is None or progress is False:
+        return None, None
+    if callable(progress):
+        return None, progress
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:  # pragma: no cover - tqdm is in the fast extra
+        import warnings
+
+        warnings.warn("progress=True needs tqdm (pip install tqdm); running without a bar",
+                      stacklevel=3)
+        return None, None
+    bar = tqdm(total=total, unit="cfg", unit_scale=True, desc="dual FK", leave=False)
+    return bar, None
+
+
+def forward_kinematics_chunked(
+    dm: DualModel,
+    q,
+    v=None,
+    *,
+    n: int | None = None,
+    joints="all",
+    frames=None,
+    reduce=None,
+    out: dict | None = None,
+    chunk_size: int | None = None,
+    chunk_bytes: int = DEFAULT_CHUNK_BYTES,
+    progress=None,
+    backend: str = "auto",
+    non_unit: str = "warn",
+) -> ChunkedResult:
+    """Batched dual FK (and LOCAL twists with ``v``) over N configurations, chunk by chunk.
+
+    Args:
+        dm: the :class:`~dualkin.bridge.model.DualModel`.
+        q: configurations ``(N, nq)`` (array or memmap) or a sampler ``q(start, stop)``
+            returning ``(stop − start, nq)`` (then ``n`` is required).
+        v: velocities, the same way (``(N, nv)`` or ``v(start, stop)``), or None.
+        n: number of configurations (needed with samplers).
+        joints: joints whose placements (and twists) are kept: ``"all"`` (default), a
+            name/index, a list, or None.
+        frames: frames to keep likewise (default None).
+        reduce: optional ``reduce(result, start, stop)`` called per chunk with the chunk's
+            :class:`~dualkin.bridge.fk.KinematicsResult` (its buffers are reused: copy what
+            you keep); return values are collected in ``ChunkedResult.reduced``.
+        out: optional dict of preallocated outputs (``"joint_placements"``,
+            ``"joint_twists"``, ``"frame_placements"``, ``"frame_twists"``) of the shapes
+            above, e.g. ``np.memmap`` files for results larger than memory.
+        chunk_size: configurations per chunk (default :func:`default_chunk_size`).
+        chunk_bytes: memory budget of the reused buffers when ``chunk_size`` is None.
+        progress: True for a tqdm bar, or a callable ``progress(done, total)``.
+        backend: ``"auto"`` | ``"numba"`` | ``"numpy"`` (see :mod:`dualkin.bridge.fast`).
+        non_unit: policy for non-unit quaternion / (cos, sin) blocks of q.
+
+    Returns:
+        :class:`ChunkedResult`.
+    """
+    from . import fast
+
+    t_start = time.perf_counter()
+    N, fetch_q = _source(q, n, "q", dm.nq, dm)
+    Nv, fetch_v = _source(v, N, "v", dm.nv, dm)
+    if fetch_v is not None and Nv != N:
+        raise ValueError(f"q has {N} configurations but v has {Nv}")
+    with_v = fetch_v is not None
+    jsel = _indices(joints, dm.joint_id, dm.njoints, "joints")
+    fsel = _indices(frames, dm.frame_id, dm.nframes, "frames")
+    want_frames = fsel.size > 0
+    if chunk_size is None:
+        chunk_size = default_chunk_size(dm, with_v, want_frames, chunk_bytes)
+    chunk_size = int(chunk_size)
+    if chunk_size < 1:
+        raise ValueError(f"chunk_size must be ≥ 1, got {chunk_size}")
+    resolved = fast.resolve_backend(backend, min(N, chunk_size))
+    res = ChunkedResult(n=N, joints=jsel, frames=fsel, chunk_size=chunk_size, backend=resolved)
+    out = dict(out or {})
+
+    def alloc(key, k, width, wanted):
+        if not wanted or k == 0:
+            return None
+        arr = out.get(key)
+        if arr is None:
+            arr = np.empty((N, k, width))
+        elif tuple(arr.shape) != (N, k, width):
+            raise ValueError(f"out[{key!r}] must have shape {(N, k, width)}, got {arr.shape}")
+        return arr
+
+    res.joint_placements = alloc("joint_placements", jsel.size, 8, True)
+    res.joint_twists = alloc("joint_twists", jsel.size, 6, with_v)
+    res.frame_placements = alloc("frame_placements", fsel.size, 8, True)
+    res.frame_twists = alloc("frame_twists", fsel.size, 6, with_v)
+    jnodes = dm.joint_node[jsel]
+
+    bufs = None
+    if resolved == "numba":
+        c = min(chunk_size, max(N, 1))
+        bufs = (
+            np.empty((dm.n_nodes, 8, c)),
+            np.empty((dm.n_nodes, 6, c)) if with_v else None,
+            np.empty((dm.nframes, 8, c)) if want_frames else None,
+            np.empty((dm.nframes, 6, c)) if (want_frames and with_v) else None,
+        )
+    bar, callback = _progress_bar(progress, N)
+    try:
+        for a in range(0, N, chunk_size):
+            b = min(a + chunk_size, N)
+            m = b - a
+            qc = np.asarray(fetch_q(a, b))
+            vc = None if fetch_v is None else np.asarray(fetch_v(a, b))
+            t0 = time.perf_counter()
+            if resolved == "numba":
+                qc = dm.check_configuration(qc, non_unit)
+                q2 = np.ascontiguousarray(qc, dtype=np.float64)
+                v2 = None if vc is None else np.ascontiguousarray(dm.check_velocity(vc))
+                view = tuple(None if x is None else x[..., :m] for x in bufs)
+                if m != bufs[0].shape[-1]:  # the last, shorter chunk: contiguous buffers
+                    view = tuple(None if x is None else np.empty(x.shape[:-1] + (m,))
+                                 for x in bufs)
+                node_dq, node_tw, frame_dq, frame_tw = fast.run_kernel(
+                    dm, q2, v2, frames=want_frames, out=view
+                )
+                result = fast.FastKinematicsResult(
+                    dm, (m,), q2, v2, node_dq, node_tw, q2, frame_dq, frame_tw
+                )
+            else:
+                result = fast.reference_forward_kinematics(dm, qc, vc, non_unit=non_unit)
+                node_dq = result._node_dq
+                node_tw = result._node_twist
+                frame_dq = result._frame_rows() if want_frames else None
+                frame_tw = (result._frame_twist_ref_rows("local")
+                            if (want_frames and with_v) else None)
+            res.seconds_fk += time.perf_counter() - t0
+            if res.joint_placements is not None:
+                res.joint_placements[a:b] = np.moveaxis(node_dq[jnodes], -1, 0)
+            if res.joint_twists is not None:
+                res.joint_twists[a:b] = np.moveaxis(node_tw[jnodes], -1, 0)
+            if res.frame_placements is not None:
+                res.frame_placements[a:b] = np.moveaxis(frame_dq[fsel], -1, 0)
+            if res.frame_twists is not None:
+                res.frame_twists[a:b] = np.moveaxis(frame_tw[fsel], -1, 0)
+            if reduce is not None:
+                res.reduced.append(reduce(result, a, b))
+            res.chunks += 1
+            if bar is not None:
+                bar.update(m)
+            if callback is not None:
+                callback(b, N)
+    finally:
+        if bar is not None:
+            bar.close()
+    res.seconds = time.perf_counter() - t_start
+    return res

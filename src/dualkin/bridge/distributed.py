@@ -1,0 +1,151 @@
+"""The batched dual FK block-wise on a Dask array of configurations (scale-out, no own engine).
+
+:func:`forward_kinematics_dask` takes a ``dask.array`` of configurations ``(N, nq)``
+(chunked along the batch axis only) and returns lazy Dask arrays of placements and
+twists built with ``map_blocks``: each block is one call of the batched FK
+(:func:`dualkin.bridge.fast.forward_kinematics`, compiled kernel or numpy reference) on a
+worker. The same call runs on the local threaded scheduler, a ``dask.distributed``
+``LocalCluster`` (tests/test_dask.py starts one) or a real cluster: the
+:class:`~dualkin.bridge.model.DualModel` is pickled to the workers with the task graph
+(≈ 80 kB for panda); numba compiles the kernel once per worker process (or loads it from
+its cache). Install with ``pip install 'dualkin[scale]'``.
+
+Layout of the results (DESIGN.md conventions): placements ``(N, k, 8)`` unit dual
+quaternions ``[r_w, r_x, r_y, r_z, s_w, s_x, s_y, s_z]`` (== ``data.oMi`` / ``data.oMf``),
+twists ``(N, k, 6)`` LOCAL (ω, v) (== ``data.v`` / ``getFrameVelocity(LOCAL)``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .model import DualModel
+
+__all__ = ["forward_kinematics_dask", "DaskKinematics"]
+
+
+class DaskKinematics:
+    """Lazy results of :func:`forward_kinematics_dask` (``dask.array.Array`` attributes).
+
+    ``joint_placements`` ``(N, kj, 8)``, ``joint_twists`` ``(N, kj, 6)`` (with v),
+    ``frame_placements`` ``(N, kf, 8)``, ``frame_twists`` ``(N, kf, 6)`` (with v and
+    frames); ``joints`` / ``frames`` the indices kept. ``compute()`` evaluates them all in
+    one pass of the graph (one FK call per block) and returns a dict of numpy arrays.
+    """
+
+    def __init__(self, packed, joints, frames, with_v):
+        self._packed = packed  # (N, k_total, 14 or 8) dask array
+        self.joints = joints
+        self.frames = frames
+        kj = joints.size
+        w = 8
+        self.joint_placements = packed[:, :kj, :w] if kj else None
+        self.frame_placements = packed[:, kj:, :w] if frames.size else None
+        self.joint_twists = packed[:, :kj, w:] if (with_v and kj) else None
+        self.frame_twists = packed[:, kj:, w:] if (with_v and frames.size) else None
+
+    def compute(self, **kwargs) -> dict:
+        """All kept arrays as numpy, from one evaluation of the graph."""
+        arr = self._packed.compute(**kwargs)
+        kj = self.joints.size
+        out = {"joint_placements": arr[:, :kj, :8]}
+        if self.frames.size:
+            out["frame_placements"] = arr[:, kj:, :8]
+        if arr.shape[-1] > 8:
+            out["joint_twists"] = arr[:, :kj, 8:]
+            if self.frames.size:
+                out["frame_twists"] = arr[:, kj:, 8:]
+        return out
+
+
+def _block(qb, *rest, dm: DualModel, jnodes, fsel, with_v, backend, non_unit):
+    """One Dask block: FK of ``qb`` ``(m, nq)`` → ``(m, k, 8 or 14)``."""
+    from . import fast
+
+    vb = rest[0] if with_v else None
+    res = fast.forward_kinematics(dm, qb, vb, frames=fsel.size > 0, non_unit=non_unit,
+                                  backend=backend)
+    parts = [np.moveaxis(res._node_dq[jnodes], -1, 0)]
+    if fsel.size:
+        parts_f = [np.moveaxis(res._frame_rows()[fsel], -1, 0)]
+    if with_v:
+        parts[0] = np.concatenate([parts[0], np.moveaxis(res._node_twist[jnodes], -1, 0)], -1)
+        if fsel.size:
+            ft = np.moveaxis(res._frame_twist_ref_rows("local")[fsel], -1, 0)
+            parts_f[0] = np.concatenate([parts_f[0], ft], -1)
+    if fsel.size:
+        parts += parts_f
+    return np.concatenate(parts, axis=1)
+
+
+def forward_kinematics_dask(
+    dm: DualModel,
+    q,
+    v=None,
+    *,
+    joints="all",
+    frames=None,
+    backend: str = "auto",
+    non_unit: str = "warn",
+) -> DaskKinematics:
+    """Lazy batched dual FK over a Dask array ``q`` ``(N, nq)`` (and ``v`` ``(N, nv)``).
+
+    Args:
+        dm: the :class:`~dualkin.bridge.model.DualModel`.
+        q: ``dask.array.Array`` of configurations, chunked along axis 0 only (a numpy
+            array is wrapped with ``dask.array.from_array`` in chunks of 65536).
+        v: velocities ``(N, nv)`` chunked like q, or None.
+        joints, frames: what to keep, as in
+            :func:`dualkin.bridge.chunked.forward_kinematics_chunked`.
+        backend: ``"auto"`` | ``"numba"`` | ``"numpy"``, used on the workers.
+        non_unit: policy for non-unit quaternion / (cos, sin) blocks of q.
+
+    Returns:
+        :class:`DaskKinematics` (lazy; ``.compute()`` or ``dask.compute`` on its arrays).
+    """
+    try:
+        import dask.array as da
+    except ImportError as exc:  # pragma: no cover - dask is in the scale extra
+        raise ImportError(
+            "forward_kinematics_dask needs dask: pip install 'dualkin[scale]'"
+        ) from exc
+    from .chunked import _indices
+
+    if not isinstance(q, da.Array):
+        q = da.from_array(np.asarray(q), chunks=(65536, -1))
+    if q.ndim != 2 or q.shape[1] != dm.nq:
+        raise ValueError(
+            f"q must be a dask array of shape (N, {dm.nq}) for robot '{dm.name}', got {q.shape}"
+        )
+    if len(q.chunks[1]) != 1:
+        q = q.rechunk({1: -1})
+    with_v = v is not None
+    args = [q]
+    if with_v:
+        if not isinstance(v, da.Array):
+            v = da.from_array(np.asarray(v), chunks=(q.chunks[0], -1))
+        if v.shape != (q.shape[0], dm.nv):
+            raise ValueError(f"v must have shape ({q.shape[0]}, {dm.nv}), got {v.shape}")
+        v = v.rechunk((q.chunks[0], -1))
+        args.append(v)
+    jsel = _indices(joints, dm.joint_id, dm.njoints, "joints")
+    fsel = _indices(frames, dm.frame_id, dm.nframes, "frames")
+    if jsel.size + fsel.size == 0:
+        raise ValueError("nothing to compute: give joints and/or frames")
+    width = 14 if with_v else 8
+    k = jsel.size + fsel.size
+    packed = da.map_blocks(
+        _block,
+        *args,
+        dm=dm,
+        jnodes=dm.joint_node[jsel],
+        fsel=fsel,
+        with_v=with_v,
+        backend=backend,
+        non_unit=non_unit,
+        dtype=np.float64,
+        chunks=(q.chunks[0], (k,), (width,)),
+        new_axis=2,
+        meta=np.empty((0, 0, 0)),
+    )
+    return DaskKinematics(packed, jsel, fsel, with_v)

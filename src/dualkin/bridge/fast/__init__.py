@@ -1,0 +1,331 @@
+"""Compiled batched dual FK (numba), with the numpy reference as the fallback and the judge.
+
+``forward_kinematics(dm, q, v=None, backend="auto")`` returns the same
+:class:`~dualkin.bridge.fk.KinematicsResult` as the numpy reference
+(:func:`dualkin.bridge.fk.forward_kinematics`): placements of every joint (and frame)
+as unit dual quaternions and LOCAL twists, in the reference's buffers (node, component,
+batch). It is also reached as ``DualModel.forward_kinematics(q, v, backend=...)``.
+
+Backends:
+
+* ``"numba"``: the kernel of :mod:`dualkin.bridge.fast._fk` (structure-of-arrays blocks
+  of 64 configurations, the batch innermost, a vectorised ``sincos``, ``prange`` over
+  blocks). Raises ``ImportError`` with an install hint when numba is missing.
+* ``"numpy"``: the reference.
+* ``"auto"`` (default here): numba when it is importable and the batch has at least
+  :data:`AUTO_MIN_BATCH` elements, else numpy.
+
+Every node kind of DualModel is handled by the kernel (every Pinocchio 4.1 joint type,
+mimic and composite joints included), so no model falls back; batch elements with an
+angle beyond the kernel's trusted sincos range (|θ| > 2⁴⁰ rad) are recomputed with the
+reference. numba is imported on the first call only: ``import dualkin`` and ``import
+dualkin.bridge`` never import it. The first call on a machine compiles the kernel
+(tens of seconds) and caches it (numba ``cache=True``, in ``__pycache__`` or
+``NUMBA_CACHE_DIR``); later processes load it in well under a second (:func:`warm_up`
+reports both).
+
+The kernel and the reference agree to ≤ 1e-14 (scale-relative) on every robot of
+``dualkin validate --all`` (tests/test_kernel.py; :func:`compare_with_reference`).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..fk import KinematicsResult
+from ..fk import forward_kinematics as reference_forward_kinematics
+from . import _threads
+from ._threads import set_threads, threads
+from .pack import PackedModel, packed
+
+__all__ = [
+    "AUTO_MIN_BATCH",
+    "BACKENDS",
+    "FastKinematicsResult",
+    "PackedModel",
+    "compare_with_reference",
+    "forward_kinematics",
+    "numba_available",
+    "packed",
+    "resolve_backend",
+    "run_kernel",
+    "set_threads",
+    "threads",
+    "warm_up",
+]
+
+#: accepted ``backend`` values
+BACKENDS = ("auto", "numba", "numpy")
+
+#: ``backend="auto"`` uses the kernel from this many batch elements on
+AUTO_MIN_BATCH = 64
+
+_NUMBA_HINT = (
+    "the 'numba' backend needs numba: pip install 'dualkin[fast]' (or pip install numba)"
+)
+
+
+def numba_available() -> bool:
+    """True when numba can be imported (without importing it twice)."""
+    import importlib.util
+
+    return importlib.util.find_spec("numba") is not None
+
+
+def resolve_backend(backend: str | None, n: int) -> str:
+    """'numba' or 'numpy' for ``backend`` and a batch of n elements (see module doc)."""
+    if backend is None:
+        backend = "auto"
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    if backend == "auto":
+        return "numba" if (n >= AUTO_MIN_BATCH and numba_available()) else "numpy"
+    if backend == "numba" and not numba_available():
+        raise ImportError(_NUMBA_HINT)
+    return backend
+
+
+def _kernel_module():
+    try:
+        from . import _fk
+    except ImportError as exc:  # pragma: no cover - numba missing
+        raise ImportError(f"{_NUMBA_HINT} ({exc})") from None
+    return _fk
+
+
+class _LazyCoefficients:
+    """``coefs[k]`` of the reference (local-transform coefficients), computed on first use.
+
+    The kernel does not keep them; only ``KinematicsResult.parent_placements`` reads them.
+    """
+
+    def __init__(self, dm, q2):
+        self._dm = dm
+        self._q2 = q2
+        self._coefs = None
+
+    def __getitem__(self, k):
+        if self._coefs is None:
+            from ..fk import _coefficients, _plan
+
+            qT = np.ascontiguousarray(self._q2.T)
+            self._coefs = _coefficients(self._dm, _plan(self._dm), qT, qT.shape[1], False)[0]
+        return self._coefs[k]
+
+
+class FastKinematicsResult(KinematicsResult):
+    """A :class:`~dualkin.bridge.fk.KinematicsResult` filled by the compiled kernel.
+
+    Same attributes and methods; frame placements and LOCAL frame twists come from the
+    kernel when it computed them (``frames=True``), else they are derived on demand as in
+    the reference.
+    """
+
+    backend = "numba"
+
+    def __init__(self, dm, batch, q, v, node_dq, node_twist, q2, frame_dq=None, frame_tw=None):
+        super().__init__(dm, batch, q, v, node_dq, node_twist, _LazyCoefficients(dm, q2), None)
+        self._frame_dq = frame_dq
+        self._frame_tw = frame_tw
+
+    def _frame_rows(self) -> np.ndarray:
+        if self._frame_dq is not None:
+            return self._frame_dq
+        return super()._frame_rows()
+
+    def _frame_twist_ref_rows(self, ref: str) -> np.ndarray:
+        if ref == "local" and self._frame_tw is not None:
+            return self._frame_tw
+        if ref == "local_world_aligned" and self._frame_tw is not None:
+            from ..fk import rotate_rows
+
+            return self._cached(
+                "ft_lwa",
+                lambda: rotate_rows(
+                    np.moveaxis(self._frame_rows(), 1, 0), np.moveaxis(self._frame_tw, 1, 0)
+                ).swapaxes(0, 1),
+            )
+        return super()._frame_twist_ref_rows(ref)
+
+
+def _prepare(dm, q, v, non_unit):
+    """Checked, broadcast, C-contiguous ``(n, nq)`` / ``(n, nv)`` arrays and the batch shape."""
+    q = dm.check_configuration(q, non_unit)
+    if v is not None:
+        v = dm.check_velocity(v)
+        batch = np.broadcast_shapes(q.shape[:-1], v.shape[:-1])
+        v = np.broadcast_to(v, batch + (dm.nv,))
+    else:
+        batch = q.shape[:-1]
+    q = np.broadcast_to(q, batch + (dm.nq,))
+    n = int(np.prod(batch, dtype=np.int64))
+    q2 = np.ascontiguousarray(q.reshape(n, dm.nq))
+    v2 = None if v is None else np.ascontiguousarray(v.reshape(n, dm.nv))
+    return q, v, q2, v2, batch, n
+
+
+def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
+    """Raw kernel call on checked ``(n, nq)`` / ``(n, nv)`` C-contiguous float64 arrays.
+
+    Returns ``(node_dq, node_tw, frame_dq, frame_tw)`` in the reference's buffer layout
+    (``(n_nodes, 8, n)``, ``(n_nodes, 6, n)``, ``(nframes, 8, n)``, ``(nframes, 6, n)``;
+    None where not computed). ``out``: optional tuple of preallocated arrays of those
+    shapes (reused across calls by the chunked driver, :mod:`dualkin.bridge.chunked`).
+    ``threads``: threads to share the blocks with (default :func:`threads`, the CPUs of
+    this process); batches of fewer than :data:`PARALLEL_MIN_BATCH` run on the caller
+    only. Inputs are not checked here: use :func:`forward_kinematics`.
+    """
+    fk = _kernel_module()
+    pm = packed(dm)
+    n = q2.shape[0]
+    nn = dm.n_nodes
+    nf = dm.nframes
+    with_v = v2 is not None
+    if out is None:
+        out = (
+            np.empty((nn, 8, n)),
+            np.empty((nn, 6, n)) if with_v else None,
+            np.empty((nf, 8, n)) if frames else None,
+            np.empty((nf, 6, n)) if (frames and with_v) else None,
+        )
+    node_dq, node_tw, frame_dq, frame_tw = out
+    nblocks = (n + fk.BLOCK - 1) // fk.BLOCK
+    flags = np.empty(nblocks, dtype=np.int8)
+    sync = np.zeros(2, dtype=np.int64)
+    body = (
+        q2,
+        v2 if with_v else _EMPTY2,
+        None,
+        *pm.model_args(),
+        node_dq,
+        node_tw if with_v else _EMPTY3,
+        frame_dq if frames else _EMPTY3,
+        frame_tw if (frames and with_v) else _EMPTY3,
+        flags,
+        sync,
+    )
+    nthreads = _threads.threads() if threads is None else int(threads)
+    if n < PARALLEL_MIN_BATCH or nblocks < 2:
+        nthreads = 1
+    caller = body[:2] + (np.array([with_v, bool(frames), 1], dtype=np.int64),) + body[3:]
+    if nthreads > 1:
+        helper = body[:2] + (np.array([with_v, bool(frames), 0], dtype=np.int64),) + body[3:]
+        _threads.run_shared(fk.fk_blocks, helper, caller, nthreads)
+    else:
+        fk.fk_blocks(*caller)
+    if flags.any():
+        _recompute_flagged(dm, q2, v2, flags, fk.BLOCK, node_dq, node_tw, frame_dq, frame_tw)
+    return node_dq, node_tw, frame_dq, frame_tw
+
+
+#: batches below this run on the calling thread only (waking a helper costs more)
+PARALLEL_MIN_BATCH = 512
+
+_EMPTY2 = np.empty((0, 0))
+_EMPTY3 = np.empty((0, 0, 0))
+
+
+def _recompute_flagged(dm, q2, v2, flags, block, node_dq, node_tw, frame_dq, frame_tw):
+    """Batch elements of flagged blocks (an angle beyond the kernel's sincos range): numpy."""
+    n = q2.shape[0]
+    rows = np.concatenate(
+        [np.arange(b * block, min((b + 1) * block, n)) for b in np.flatnonzero(flags)]
+    )
+    ref = reference_forward_kinematics(dm, q2[rows], None if v2 is None else v2[rows])
+    node_dq[:, :, rows] = ref._node_dq
+    if node_tw is not None:
+        node_tw[:, :, rows] = ref._node_twist
+    if frame_dq is not None:
+        frame_dq[:, :, rows] = ref._frame_rows()
+    if frame_tw is not None:
+        frame_tw[:, :, rows] = ref._frame_twist_ref_rows("local")
+
+
+def forward_kinematics(
+    dm, q, v=None, *, frames: bool = False, non_unit: str = "warn", backend: str = "auto"
+) -> KinematicsResult:
+    """Placements (and with ``v`` LOCAL twists) of every joint, batched; compiled when asked.
+
+    Args:
+        dm: a :class:`~dualkin.bridge.model.DualModel`.
+        q: configurations ``(*batch, nq)`` (Pinocchio's layout).
+        v: velocities ``(*batch, nv)`` or None; batch shapes broadcast.
+        frames: also compute every frame's placement (and LOCAL twist) in the kernel;
+            otherwise they are derived on first access, as in the reference.
+        non_unit: policy for non-unit quaternion / (cos, sin) blocks (see
+            :meth:`DualModel.check_configuration`).
+        backend: ``"auto"`` | ``"numba"`` | ``"numpy"`` (module docstring).
+
+    Returns:
+        a :class:`~dualkin.bridge.fk.KinematicsResult` (a :class:`FastKinematicsResult`
+        from the kernel) — ``placements`` batch ``(*batch, njoints)`` == ``data.oMi``,
+        ``twists`` == ``data.v``, ``frame_placements`` == ``data.oMf``.
+    """
+    q, v, q2, v2, batch, n = _prepare(dm, q, v, non_unit)
+    if resolve_backend(backend, n) == "numpy":
+        return reference_forward_kinematics(dm, q, v, non_unit=non_unit)
+    node_dq, node_tw, frame_dq, frame_tw = run_kernel(dm, q2, v2, frames=frames)
+    return FastKinematicsResult(dm, batch, q, v, node_dq, node_tw, q2, frame_dq, frame_tw)
+
+
+def warm_up() -> dict:
+    """Compile (or load from numba's cache) every kernel; seconds spent, per kernel.
+
+    The first call on a machine compiles; later processes load the cached machine code.
+    Benchmarks call this first and report it, so that compile time never enters a timing.
+    """
+    fk = _kernel_module()
+    out = {}
+    t0 = time.perf_counter()
+    _warm_fk(fk)
+    out["fk_kernel"] = time.perf_counter() - t0
+    return out
+
+
+def _warm_fk(fk) -> None:
+    """One tiny call of fk_blocks with the argument types used in production."""
+    from ..model import JointKind
+
+    nn, nf, nq, nv = 2, 1, 1, 1
+    ints = np.zeros((nn, 5), dtype=np.int64)
+    ints[1, 0] = JointKind.REVOLUTE
+    ints[1, 4] = 1
+    reals = np.zeros((nn, 34))
+    reals[:, 0] = 1.0
+    F = np.zeros((nf, 8))
+    F[:, 0] = 1.0
+    model = (ints, reals, np.full(nq, np.inf), np.zeros(nf, dtype=np.int64), F)
+    fk.fk_blocks(np.zeros((1, nq)), np.zeros((1, nv)), np.array([1, 1, 1], dtype=np.int64),
+                 *model, np.empty((nn, 8, 1)), np.empty((nn, 6, 1)), np.empty((nf, 8, 1)),
+                 np.empty((nf, 6, 1)), np.empty(1, dtype=np.int8),
+                 np.zeros(2, dtype=np.int64))  # fmt: skip
+
+
+def compare_with_reference(dm, q, v=None, *, frames: bool = True) -> dict:
+    """Largest scale-relative differences kernel vs numpy reference on the same inputs.
+
+    For each output (``placements`` of every node, ``twists`` LOCAL, ``frames`` and
+    ``frame_twists``): max over batch elements and objects of
+    max|kernel − ref| / max(1, max|ref|) per object (one dual quaternion, one twist).
+    """
+    q, v, q2, v2, batch, n = _prepare(dm, q, v, "warn")
+    ref = reference_forward_kinematics(dm, q2, v2)
+    node_dq, node_tw, frame_dq, frame_tw = run_kernel(dm, q2, v2, frames=frames)
+
+    def rel(a, b):
+        if a.size == 0:
+            return 0.0
+        num = np.max(np.abs(a - b), axis=1)
+        den = np.maximum(1.0, np.max(np.abs(b), axis=1))
+        return float(np.max(num / den))
+
+    out = {"placements": rel(node_dq, ref._node_dq)}
+    if frames:
+        out["frames"] = rel(frame_dq, ref._frame_rows())
+    if v2 is not None:
+        out["twists"] = rel(node_tw, ref._node_twist)
+        if frames:
+            out["frame_twists"] = rel(frame_tw, ref._frame_twist_ref_rows("local"))
+    return out

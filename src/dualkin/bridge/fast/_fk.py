@@ -1,0 +1,593 @@
+"""The numba FK kernel: placements and LOCAL twists of every node and frame (imports numba).
+
+Loaded lazily by :mod:`dualkin.bridge.fast`; see there for the public entry point and the
+packing of a :class:`~dualkin.bridge.model.DualModel` into the arrays used here
+(:class:`dualkin.bridge.fast.pack.PackedModel`).
+
+Layout. The batch is cut into blocks of :data:`BLOCK` configurations; ``prange`` hands
+blocks to the threads. Inside a block everything is structure-of-arrays with the batch
+innermost and contiguous: the block's q and v transposed into ``QV[(row)·BLOCK + t]``, and
+node i's 8 dual-quaternion components then 6 twist components (ω, v) in
+``W[(14·i + row)·BLOCK + t]``. BLOCK is a compile-time constant, so all rows of one node
+sit at constant distances and LLVM needs one overlap check per loop (parent rows vs node
+rows) to vectorise it: every per-node loop below is straight-line code over t, its trig
+the branch-free :func:`~dualkin.bridge.fast._trig.sincos`. The finished block is copied
+to the output arrays (node, component, batch) — the layout of the numpy reference
+(:mod:`dualkin.bridge.fk`).
+
+Per node (paper notation; DESIGN.md conventions): the local transform A = P ⊗ M_j(q) of
+the node (P its constant placement, M_j its joint motion), the world placement
+oMᵢ = oM_parent ⊗ A (Eq. 21 product), and the LOCAL twist
+vᵢ = Δ(A)ᵀ v_parent + S(q) q̇ (Pinocchio's ``liMi.actInv(v[parent]) + jdata.v``), with
+Δ(A)ᵀ(ω + εv) = Rᵀω + ε(Rᵀv − p' × Rᵀω), p' = Rᵀp = 2 vec(r* s). Revolute and prismatic
+nodes use the precomputed P and P ⊗ E₁ (A = cos(θ/2) P + sin(θ/2) P⊗u, A = P + x P⊗(ε½u));
+the other kinds build M_j and multiply.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+from ._trig import _FM, SINCOS_LIMIT, prefer_wide_vectors, sincos
+
+#: configurations per block (compile-time constant; a block's W of the largest example
+#: robot, 102 nodes × 14 rows × 64 × 8 B = 0.7 MB, stays in L2)
+BLOCK = 64
+
+_ROWS = 14
+
+# node kinds: same codes as dualkin.bridge.model.JointKind
+K_FIXED = 0
+K_REVOLUTE = 1
+K_PRISMATIC = 2
+K_HELICAL = 3
+K_TRANSLATION = 4
+K_SPHERICAL = 5
+K_FREEFLYER = 6
+K_PLANAR = 7
+K_SPHERICAL_ZYX = 8
+K_UNIVERSAL = 9
+K_ELLIPSOID = 10
+
+# how a one-dof node gets its angle (or displacement): bit 0 unbounded (cos, sin) pair,
+# bit 1 mimic (θ = scaling·q + offset)
+M_UNBOUNDED = 1
+M_MIMIC = 2
+
+
+@njit(cache=True, fastmath=_FM)
+def _qmul(a0, a1, a2, a3, b0, b1, b2, b3):
+    return (
+        a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
+        a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+        a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
+        a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0,
+    )
+
+
+@njit(cache=True, fastmath=_FM)
+def _dqmul(a, b):
+    """Dual-quaternion product of 8-tuples [r; s] (Eq. 21): r_a r_b + ε(r_a s_b + s_a r_b)."""
+    r = _qmul(a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3])
+    d1 = _qmul(a[0], a[1], a[2], a[3], b[4], b[5], b[6], b[7])
+    d2 = _qmul(a[4], a[5], a[6], a[7], b[0], b[1], b[2], b[3])
+    return (r[0], r[1], r[2], r[3], d1[0] + d2[0], d1[1] + d2[1], d1[2] + d2[2], d1[3] + d2[3])
+
+
+@njit(cache=True, fastmath=_FM)
+def _act_inv(a, w0, w1, w2, u0, u1, u2):
+    """Δ(â)ᵀ (ω + εv) for a unit dual quaternion â = [r; s]: ``M.actInv`` on [ω; v]."""
+    rw, rx, ry, rz = a[0], a[1], a[2], a[3]
+    sw, sx, sy, sz = a[4], a[5], a[6], a[7]
+    xx, yy, zz = rx * rx, ry * ry, rz * rz
+    xy, xz, yz = rx * ry, rx * rz, ry * rz
+    wx, wy, wz = rw * rx, rw * ry, rw * rz
+    R00 = 1.0 - 2.0 * (yy + zz)
+    R01 = 2.0 * (xy - wz)
+    R02 = 2.0 * (xz + wy)
+    R10 = 2.0 * (xy + wz)
+    R11 = 1.0 - 2.0 * (xx + zz)
+    R12 = 2.0 * (yz - wx)
+    R20 = 2.0 * (xz - wy)
+    R21 = 2.0 * (yz + wx)
+    R22 = 1.0 - 2.0 * (xx + yy)
+    o0 = R00 * w0 + R10 * w1 + R20 * w2
+    o1 = R01 * w0 + R11 * w1 + R21 * w2
+    o2 = R02 * w0 + R12 * w1 + R22 * w2
+    # p' = Rᵀp = 2 vec(r* s) = 2 (rw s_v − sw r_v − r_v × s_v)
+    p0 = 2.0 * (rw * sx - sw * rx - (ry * sz - rz * sy))
+    p1 = 2.0 * (rw * sy - sw * ry - (rz * sx - rx * sz))
+    p2 = 2.0 * (rw * sz - sw * rz - (rx * sy - ry * sx))
+    l0 = R00 * u0 + R10 * u1 + R20 * u2 - (p1 * o2 - p2 * o1)
+    l1 = R01 * u0 + R11 * u1 + R21 * u2 - (p2 * o0 - p0 * o2)
+    l2 = R02 * u0 + R12 * u1 + R22 * u2 - (p0 * o1 - p1 * o0)
+    return o0, o1, o2, l0, l1, l2
+
+
+@njit(cache=True, fastmath=_FM)
+def _half_from_unit(c, s):
+    """(cos θ/2, sin θ/2) of θ = atan2(s, c) ∈ (−π, π] from a unit (c, s), without atan2.
+
+    Two stable branches chosen by selects: c ≥ 0 from √((1 + c)/2), c < 0 from √((1 − c)/2);
+    the sign of sin θ/2 follows s (copysign, so s = −0 gives −π like atan2).
+    """
+    hp = np.sqrt(0.5 * (1.0 + c)) if c >= 0.0 else 1.0
+    hm = np.sqrt(0.5 * (1.0 - c)) if c < 0.0 else 1.0
+    sgn = np.copysign(1.0, s)
+    ch = hp if c >= 0.0 else abs(s) / (2.0 * hm)
+    sh = s / (2.0 * hp) if c >= 0.0 else sgn * hm
+    return ch, sh
+
+
+@njit(cache=True, inline="always", fastmath=_FM)
+def _tuple8(a, k):
+    return (a[k, 0], a[k, 1], a[k, 2], a[k, 3], a[k, 4], a[k, 5], a[k, 6], a[k, 7])
+
+
+# How the loops over t are written, so that LLVM vectorises them (checked with
+# -pass-remarks=loop-vectorize on numba 0.68 / LLVM 20):
+# * no array is passed to another function inside a loop (numba reference-counts it there);
+#   helpers take and return scalars and tuples only, and tuples are never indexed by a
+#   loop variable (numba spills them to the stack);
+# * arrays are indexed by a non-negative constant + t through views (no wraparound select);
+# * a loop touches at most ≈ 20 rows in all: LLVM cannot prove that a node's rows and its
+#   parent's rows in W are disjoint and gives up ("too many memory checks") beyond that, so
+#   placements and twists are separate loops, and a generic node's product is split in
+#   two (real part, dual part).
+
+
+@njit(cache=True, fastmath=_FM)
+def _coef_one_dof(QV, CS, iq, kind, mode, scale, offset, m):
+    """Rows c₀, c₁ of CS with A = c₀ P + c₁ (P ⊗ E₁): (cos θ/2, sin θ/2) or (1, x)."""
+    prefer_wide_vectors()
+    Q = QV[iq * BLOCK : (iq + 2) * BLOCK]
+    C0 = CS[:BLOCK]
+    C1 = CS[BLOCK : 2 * BLOCK]
+    if kind == K_PRISMATIC:
+        for t in range(m):
+            C0[t] = 1.0
+            C1[t] = scale * Q[t] + offset if mode & M_MIMIC else Q[t]
+    elif mode == 0:
+        for t in range(m):
+            sh, ch = sincos(0.5 * Q[t])
+            C0[t] = ch
+            C1[t] = sh
+    elif mode == M_UNBOUNDED:
+        for t in range(m):
+            ch, sh = _half_from_unit(Q[t], Q[BLOCK + t])
+            C0[t] = ch
+            C1[t] = sh
+    elif mode == M_MIMIC:
+        for t in range(m):
+            sh, ch = sincos(0.5 * (scale * Q[t] + offset))
+            C0[t] = ch
+            C1[t] = sh
+    else:
+        for t in range(m):
+            sh, ch = sincos(0.5 * (scale * np.arctan2(Q[BLOCK + t], Q[t]) + offset))
+            C0[t] = ch
+            C1[t] = sh
+
+
+@njit(cache=True, fastmath=_FM)
+def _place_one_dof(W, CS, i, p, Pt, E, m):
+    """oMᵢ = oM_p ⊗ (c₀ P + c₁ P⊗E₁)."""
+    prefer_wide_vectors()
+    Wp = W[_ROWS * p * BLOCK : (_ROWS * p + 8) * BLOCK]
+    Wi = W[_ROWS * i * BLOCK : (_ROWS * i + 8) * BLOCK]
+    C0 = CS[:BLOCK]
+    C1 = CS[BLOCK : 2 * BLOCK]
+    for t in range(m):
+        c = C0[t]
+        s = C1[t]
+        A = (c * Pt[0] + s * E[0], c * Pt[1] + s * E[1], c * Pt[2] + s * E[2],
+             c * Pt[3] + s * E[3], c * Pt[4] + s * E[4], c * Pt[5] + s * E[5],
+             c * Pt[6] + s * E[6], c * Pt[7] + s * E[7])
+        X = (Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t], Wp[4 * BLOCK + t],
+             Wp[5 * BLOCK + t], Wp[6 * BLOCK + t], Wp[7 * BLOCK + t])
+        O = _dqmul(X, A)
+        Wi[t] = O[0]
+        Wi[BLOCK + t] = O[1]
+        Wi[2 * BLOCK + t] = O[2]
+        Wi[3 * BLOCK + t] = O[3]
+        Wi[4 * BLOCK + t] = O[4]
+        Wi[5 * BLOCK + t] = O[5]
+        Wi[6 * BLOCK + t] = O[6]
+        Wi[7 * BLOCK + t] = O[7]
+
+
+@njit(cache=True, fastmath=_FM)
+def _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m):
+    """vᵢ = Δ(A)ᵀ v_p + screw · q̇ with A = c₀ P + c₁ P⊗E₁."""
+    prefer_wide_vectors()
+    Wp = W[(_ROWS * p + 8) * BLOCK : _ROWS * (p + 1) * BLOCK]
+    Wi = W[(_ROWS * i + 8) * BLOCK : _ROWS * (i + 1) * BLOCK]
+    V = QV[ivr * BLOCK : (ivr + 1) * BLOCK]
+    C0 = CS[:BLOCK]
+    C1 = CS[BLOCK : 2 * BLOCK]
+    for t in range(m):
+        c = C0[t]
+        s = C1[t]
+        A = (c * Pt[0] + s * E[0], c * Pt[1] + s * E[1], c * Pt[2] + s * E[2],
+             c * Pt[3] + s * E[3], c * Pt[4] + s * E[4], c * Pt[5] + s * E[5],
+             c * Pt[6] + s * E[6], c * Pt[7] + s * E[7])
+        T = _act_inv(A, Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t],
+                     Wp[4 * BLOCK + t], Wp[5 * BLOCK + t])
+        vq = V[t]
+        Wi[t] = T[0] + w[0] * vq
+        Wi[BLOCK + t] = T[1] + w[1] * vq
+        Wi[2 * BLOCK + t] = T[2] + w[2] * vq
+        Wi[3 * BLOCK + t] = T[3] + w[3] * vq
+        Wi[4 * BLOCK + t] = T[4] + w[4] * vq
+        Wi[5 * BLOCK + t] = T[5] + w[5] * vq
+
+
+@njit(cache=True, fastmath=_FM)
+def _place_generic(W, AS, i, p, m):
+    """oMᵢ = oM_p ⊗ A with A in rows 0–7 of AS (real part, then dual part: two loops)."""
+    prefer_wide_vectors()
+    Wp = W[_ROWS * p * BLOCK : (_ROWS * p + 8) * BLOCK]
+    Wi = W[_ROWS * i * BLOCK : (_ROWS * i + 8) * BLOCK]
+    for t in range(m):
+        r = _qmul(Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t], AS[t],
+                  AS[BLOCK + t], AS[2 * BLOCK + t], AS[3 * BLOCK + t])
+        Wi[t] = r[0]
+        Wi[BLOCK + t] = r[1]
+        Wi[2 * BLOCK + t] = r[2]
+        Wi[3 * BLOCK + t] = r[3]
+    for t in range(m):
+        d1 = _qmul(Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t],
+                   AS[4 * BLOCK + t], AS[5 * BLOCK + t], AS[6 * BLOCK + t], AS[7 * BLOCK + t])
+        d2 = _qmul(Wp[4 * BLOCK + t], Wp[5 * BLOCK + t], Wp[6 * BLOCK + t], Wp[7 * BLOCK + t],
+                   AS[t], AS[BLOCK + t], AS[2 * BLOCK + t], AS[3 * BLOCK + t])
+        Wi[4 * BLOCK + t] = d1[0] + d2[0]
+        Wi[5 * BLOCK + t] = d1[1] + d2[1]
+        Wi[6 * BLOCK + t] = d1[2] + d2[2]
+        Wi[7 * BLOCK + t] = d1[3] + d2[3]
+
+
+@njit(cache=True, fastmath=_FM)
+def _twist_generic(W, AS, i, p, m):
+    """vᵢ = Δ(A)ᵀ v_p + S q̇ with A in rows 0–7 and S q̇ in rows 8–13 of AS."""
+    prefer_wide_vectors()
+    Wp = W[(_ROWS * p + 8) * BLOCK : _ROWS * (p + 1) * BLOCK]
+    Wi = W[(_ROWS * i + 8) * BLOCK : _ROWS * (i + 1) * BLOCK]
+    for t in range(m):
+        A = (AS[t], AS[BLOCK + t], AS[2 * BLOCK + t], AS[3 * BLOCK + t], AS[4 * BLOCK + t],
+             AS[5 * BLOCK + t], AS[6 * BLOCK + t], AS[7 * BLOCK + t])
+        T = _act_inv(A, Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t],
+                     Wp[4 * BLOCK + t], Wp[5 * BLOCK + t])
+        Wi[t] = T[0]
+        Wi[BLOCK + t] = T[1]
+        Wi[2 * BLOCK + t] = T[2]
+        Wi[3 * BLOCK + t] = T[3]
+        Wi[4 * BLOCK + t] = T[4]
+        Wi[5 * BLOCK + t] = T[5]
+    S = AS[8 * BLOCK : 14 * BLOCK]
+    for t in range(m):
+        Wi[t] += S[t]
+        Wi[BLOCK + t] += S[BLOCK + t]
+        Wi[2 * BLOCK + t] += S[2 * BLOCK + t]
+        Wi[3 * BLOCK + t] += S[3 * BLOCK + t]
+        Wi[4 * BLOCK + t] += S[4 * BLOCK + t]
+        Wi[5 * BLOCK + t] += S[5 * BLOCK + t]
+
+
+@njit(cache=True, fastmath=_FM)
+def _local_generic(QV, AS, i, kind, mode, iq, ivr, Pt, scale, offset, pitch, vecs, screw, m,
+                   with_v):
+    """Rows 0–7 of AS: the local transform A = P ⊗ M_j(q) of a multi-dof (or fixed) node;
+    rows 8–13: S(q) q̇ (as :func:`dualkin.bridge.fk.motion_subspace`), zero without v."""
+    prefer_wide_vectors()
+    zero = 0.0
+    Q = QV[iq * BLOCK :]
+    V = QV[ivr * BLOCK :] if with_v else QV[:0]
+    for t in range(m):
+        s0 = s1 = s2 = s3 = s4 = s5 = zero
+        if kind == K_TRANSLATION:
+            A = _dqmul(Pt, (1.0, zero, zero, zero, zero, 0.5 * Q[t], 0.5 * Q[BLOCK + t],
+                            0.5 * Q[2 * BLOCK + t]))
+            if with_v:
+                s3, s4, s5 = V[t], V[BLOCK + t], V[2 * BLOCK + t]
+        elif kind == K_SPHERICAL:
+            A = _dqmul(Pt, (Q[3 * BLOCK + t], Q[t], Q[BLOCK + t], Q[2 * BLOCK + t], zero,
+                            zero, zero, zero))
+            if with_v:
+                s0, s1, s2 = V[t], V[BLOCK + t], V[2 * BLOCK + t]
+        elif kind == K_FREEFLYER:
+            r0 = Q[6 * BLOCK + t]
+            r1 = Q[3 * BLOCK + t]
+            r2 = Q[4 * BLOCK + t]
+            r3 = Q[5 * BLOCK + t]
+            d = _qmul(zero, 0.5 * Q[t], 0.5 * Q[BLOCK + t], 0.5 * Q[2 * BLOCK + t], r0, r1, r2,
+                      r3)
+            A = _dqmul(Pt, (r0, r1, r2, r3, d[0], d[1], d[2], d[3]))
+            if with_v:
+                s0, s1, s2 = V[3 * BLOCK + t], V[4 * BLOCK + t], V[5 * BLOCK + t]
+                s3, s4, s5 = V[t], V[BLOCK + t], V[2 * BLOCK + t]
+        elif kind == K_PLANAR:
+            x = Q[t]
+            y = Q[BLOCK + t]
+            ch, sh = _half_from_unit(Q[2 * BLOCK + t], Q[3 * BLOCK + t])
+            A = _dqmul(Pt, (ch, zero, zero, sh, zero, 0.5 * (x * ch + y * sh),
+                            0.5 * (y * ch - x * sh), zero))
+            if with_v:
+                s2, s3, s4 = V[2 * BLOCK + t], V[t], V[BLOCK + t]
+        elif kind == K_SPHERICAL_ZYX:
+            sa, ca = sincos(0.5 * Q[t])
+            sb, cb = sincos(0.5 * Q[BLOCK + t])
+            sg, cg = sincos(0.5 * Q[2 * BLOCK + t])
+            rzy = _qmul(ca, zero, zero, sa, cb, zero, sb, zero)
+            r = _qmul(rzy[0], rzy[1], rzy[2], rzy[3], cg, sg, zero, zero)
+            A = _dqmul(Pt, (r[0], r[1], r[2], r[3], zero, zero, zero, zero))
+            if with_v:
+                # S columns (ω): (−sin b, cos b sin g, cos b cos g), (0, cos g, −sin g), e_x
+                Cb = cb * cb - sb * sb
+                Sb = 2.0 * cb * sb
+                Cg = cg * cg - sg * sg
+                Sg = 2.0 * cg * sg
+                q0, q1, q2 = V[t], V[BLOCK + t], V[2 * BLOCK + t]
+                s0 = -Sb * q0 + q2
+                s1 = Cb * Sg * q0 + Cg * q1
+                s2 = Cb * Cg * q0 - Sg * q1
+        elif kind == K_UNIVERSAL:
+            a0, a1, a2 = vecs[i, 0], vecs[i, 1], vecs[i, 2]
+            b0, b1, b2 = vecs[i, 3], vecs[i, 4], vecs[i, 5]
+            ab = _qmul(zero, a0, a1, a2, zero, b0, b1, b2)
+            sn1, cs1 = sincos(0.5 * Q[t])
+            sn2, cs2 = sincos(0.5 * Q[BLOCK + t])
+            k0, k1, k2, k3 = cs1 * cs2, cs1 * sn2, sn1 * cs2, sn1 * sn2
+            A = _dqmul(Pt, (k0 + k3 * ab[0], k1 * b0 + k2 * a0 + k3 * ab[1],
+                            k1 * b1 + k2 * a1 + k3 * ab[2], k1 * b2 + k2 * a2 + k3 * ab[3],
+                            zero, zero, zero, zero))
+            if with_v:
+                C2 = cs2 * cs2 - sn2 * sn2
+                S2 = 2.0 * cs2 * sn2
+                # column 1: R(a2, θ2)ᵀ a1 = c a1 − s (a2 × a1) + (1 − c)(a2·a1) a2
+                e = (1.0 - C2) * (a0 * b0 + a1 * b1 + a2 * b2)
+                x0 = b1 * a2 - b2 * a1
+                x1 = b2 * a0 - b0 * a2
+                x2 = b0 * a1 - b1 * a0
+                q0, q1 = V[t], V[BLOCK + t]
+                s0 = (C2 * a0 - S2 * x0 + e * b0) * q0 + b0 * q1
+                s1 = (C2 * a1 - S2 * x1 + e * b1) * q0 + b1 * q1
+                s2 = (C2 * a2 - S2 * x2 + e * b2) * q0 + b2 * q1
+        elif kind == K_ELLIPSOID:
+            ra, rb, rc = vecs[i, 6], vecs[i, 7], vecs[i, 8]
+            sa, ca = sincos(0.5 * Q[t])
+            sb, cb = sincos(0.5 * Q[BLOCK + t])
+            sg, cg = sincos(0.5 * Q[2 * BLOCK + t])
+            rxy = _qmul(ca, sa, zero, zero, cb, zero, sb, zero)
+            r = _qmul(rxy[0], rxy[1], rxy[2], rxy[3], cg, zero, zero, sg)
+            Ca = ca * ca - sa * sa
+            Sa = 2.0 * ca * sa
+            Cb = cb * cb - sb * sb
+            Sb = 2.0 * cb * sb
+            # p = diag(r) (sin b, −sin a cos b, cos a cos b)
+            d = _qmul(zero, 0.5 * ra * Sb, -0.5 * rb * Sa * Cb, 0.5 * rc * Ca * Cb, r[0], r[1],
+                      r[2], r[3])
+            A = _dqmul(Pt, (r[0], r[1], r[2], r[3], d[0], d[1], d[2], d[3]))
+            if with_v:
+                Cg = cg * cg - sg * sg
+                Sg = 2.0 * cg * sg
+                q0, q1, q2 = V[t], V[BLOCK + t], V[2 * BLOCK + t]
+                # R = R_x(a) R_y(b) R_z(c); v-part Rᵀ ∂p/∂a q̇0 + Rᵀ ∂p/∂b q̇1
+                R00, R01, R02 = Cb * Cg, -Cb * Sg, Sb
+                R10 = Ca * Sg + Sa * Sb * Cg
+                R11 = Ca * Cg - Sa * Sb * Sg
+                R12 = -Sa * Cb
+                R20 = Sa * Sg - Ca * Sb * Cg
+                R21 = Sa * Cg + Ca * Sb * Sg
+                R22 = Ca * Cb
+                da1, da2 = -rb * Ca * Cb, -rc * Sa * Cb
+                db0, db1, db2 = ra * Cb, rb * Sa * Sb, -rc * Ca * Sb
+                s0 = Cb * Cg * q0 + Sg * q1
+                s1 = -Cb * Sg * q0 + Cg * q1
+                s2 = Sb * q0 + q2
+                s3 = (R10 * da1 + R20 * da2) * q0 + (R00 * db0 + R10 * db1 + R20 * db2) * q1
+                s4 = (R11 * da1 + R21 * da2) * q0 + (R01 * db0 + R11 * db1 + R21 * db2) * q1
+                s5 = (R12 * da1 + R22 * da2) * q0 + (R02 * db0 + R12 * db1 + R22 * db2) * q1
+        elif kind == K_HELICAL:
+            th = scale * Q[t] + offset if mode & M_MIMIC else Q[t]
+            sh, ch = sincos(0.5 * th)
+            a0, a1, a2 = vecs[i, 0], vecs[i, 1], vecs[i, 2]
+            tau = 0.5 * pitch * th
+            # M = (c + s u) + ε(−τ s + τ c u), τ = hθ/2
+            A = _dqmul(Pt, (ch, sh * a0, sh * a1, sh * a2, -tau * sh, tau * ch * a0,
+                            tau * ch * a1, tau * ch * a2))
+            if with_v:
+                vq = V[t]
+                s0, s1, s2 = screw[i, 0] * vq, screw[i, 1] * vq, screw[i, 2] * vq
+                s3, s4, s5 = screw[i, 3] * vq, screw[i, 4] * vq, screw[i, 5] * vq
+        else:  # K_FIXED
+            A = Pt
+        AS[t] = A[0]
+        AS[BLOCK + t] = A[1]
+        AS[2 * BLOCK + t] = A[2]
+        AS[3 * BLOCK + t] = A[3]
+        AS[4 * BLOCK + t] = A[4]
+        AS[5 * BLOCK + t] = A[5]
+        AS[6 * BLOCK + t] = A[6]
+        AS[7 * BLOCK + t] = A[7]
+        AS[8 * BLOCK + t] = s0
+        AS[9 * BLOCK + t] = s1
+        AS[10 * BLOCK + t] = s2
+        AS[11 * BLOCK + t] = s3
+        AS[12 * BLOCK + t] = s4
+        AS[13 * BLOCK + t] = s5
+
+
+@njit(cache=True, fastmath=_FM)
+def _node(W, QV, AS, i, p, kind, mode, iq, ivr, P, L1, scale, offset, pitch, vecs, screw, m,
+          with_v):
+    """Fill node i of the block (its m configurations) from its parent p."""
+    Pt = _tuple8(P, i)
+    if kind == K_REVOLUTE or kind == K_PRISMATIC:
+        E = _tuple8(L1, i)
+        CS = AS[: 2 * BLOCK]
+        _coef_one_dof(QV, CS, iq, kind, mode, scale, offset, m)
+        _place_one_dof(W, CS, i, p, Pt, E, m)
+        if with_v:
+            w = (screw[i, 0], screw[i, 1], screw[i, 2], screw[i, 3], screw[i, 4], screw[i, 5])
+            _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m)
+        return
+    _local_generic(QV, AS, i, kind, mode, iq, ivr, Pt, scale, offset, pitch, vecs, screw, m,
+                   with_v)
+    _place_generic(W, AS, i, p, m)
+    if with_v:
+        _twist_generic(W, AS, i, p, m)
+
+
+@njit(cache=True, fastmath=_FM)
+def _frame(W, FW, f, node, F, m, with_v):
+    """oM_f = oM_node ⊗ F and the frame's LOCAL twist Δ(F)ᵀ v_node."""
+    prefer_wide_vectors()
+    Ft = _tuple8(F, f)
+    Wn = W[_ROWS * node * BLOCK : (_ROWS * node + 8) * BLOCK]
+    Wf = FW[_ROWS * f * BLOCK : (_ROWS * f + 8) * BLOCK]
+    for t in range(m):
+        X = (Wn[t], Wn[BLOCK + t], Wn[2 * BLOCK + t], Wn[3 * BLOCK + t], Wn[4 * BLOCK + t],
+             Wn[5 * BLOCK + t], Wn[6 * BLOCK + t], Wn[7 * BLOCK + t])
+        O = _dqmul(X, Ft)
+        Wf[t] = O[0]
+        Wf[BLOCK + t] = O[1]
+        Wf[2 * BLOCK + t] = O[2]
+        Wf[3 * BLOCK + t] = O[3]
+        Wf[4 * BLOCK + t] = O[4]
+        Wf[5 * BLOCK + t] = O[5]
+        Wf[6 * BLOCK + t] = O[6]
+        Wf[7 * BLOCK + t] = O[7]
+    if with_v:
+        Vn = W[(_ROWS * node + 8) * BLOCK : _ROWS * (node + 1) * BLOCK]
+        Vf = FW[(_ROWS * f + 8) * BLOCK : _ROWS * (f + 1) * BLOCK]
+        for t in range(m):
+            T = _act_inv(Ft, Vn[t], Vn[BLOCK + t], Vn[2 * BLOCK + t], Vn[3 * BLOCK + t],
+                         Vn[4 * BLOCK + t], Vn[5 * BLOCK + t])
+            Vf[t] = T[0]
+            Vf[BLOCK + t] = T[1]
+            Vf[2 * BLOCK + t] = T[2]
+            Vf[3 * BLOCK + t] = T[3]
+            Vf[4 * BLOCK + t] = T[4]
+            Vf[5 * BLOCK + t] = T[5]
+
+
+@njit(cache=True, fastmath=_FM)
+def _copy_out(Wb, out, a, m, rows, first):
+    """out[k, r, a:a+m] = block rows ``first + r`` of every object k (node or frame)."""
+    prefer_wide_vectors()
+    for k in range(out.shape[0]):
+        for r in range(rows):
+            src = Wb[(_ROWS * k + first + r) * BLOCK : (_ROWS * k + first + r) * BLOCK + m]
+            dst = out[k, r, a : a + m]
+            for t in range(m):
+                dst[t] = src[t]
+
+
+@intrinsic
+def _atomic_add(typingctx, arr, idx, val):
+    """``old = arr[idx]; arr[idx] += val`` atomically (sequentially consistent); int64 arrays."""
+    sig = types.int64(arr, types.intp, types.int64)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]])
+        return builder.atomic_rmw("add", ptr, args[2], "seq_cst")
+
+    return sig, codegen
+
+
+# column layout of PackedModel.ints / .reals (see pack.py)
+I_KIND, I_PARENT, I_MODE, I_IQ, I_IVR = 0, 1, 2, 3, 4
+R_P, R_L1, R_SCALE, R_OFFSET, R_PITCH, R_VECS, R_SCREW = 0, 8, 16, 17, 18, 19, 28
+
+
+@njit(cache=True, nogil=True, fastmath=_FM)
+def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw, out_f,
+              out_ft, flags, sync):
+    """Batched FK of the packed model over q ``(n, nq)`` (and v ``(n, nv)``), block by block.
+
+    ``opts`` int64 ``[with_v, with_frames, wait]``. Blocks of :data:`BLOCK` configurations
+    are claimed from the shared counter ``sync[0]`` (atomic), so that any number of
+    threads can run this function on the same arrays at once, each taking blocks until
+    none is left (work sharing with no scheduler: a thread that starts late just takes
+    fewer blocks); ``sync[1]`` counts finished blocks and with ``wait`` the caller spins
+    until every block is done. Writes ``out_dq[i, :, k]`` (node i, 8 components),
+    ``out_tw[i, :, k]`` (ω, v) with v, per frame ``out_f``/``out_ft`` with frames, and
+    ``flags[b] = 1`` for a block holding an angle beyond ``row_limit`` (the caller
+    recomputes those configurations with the numpy reference).
+    """
+    prefer_wide_vectors()
+    n, nq = q.shape
+    nv = v.shape[1]
+    nn = ints.shape[0]
+    nf = frame_node.shape[0]
+    with_v = opts[0] != 0
+    with_frames = opts[1] != 0
+    nblocks = (n + BLOCK - 1) // BLOCK
+    kind = ints[:, I_KIND]
+    parent = ints[:, I_PARENT]
+    mode = ints[:, I_MODE]
+    iq = ints[:, I_IQ]
+    ivr = ints[:, I_IVR]
+    P = reals[:, R_P : R_P + 8]
+    L1 = reals[:, R_L1 : R_L1 + 8]
+    vecs = reals[:, R_VECS : R_VECS + 9]
+    screw = reals[:, R_SCREW : R_SCREW + 6]
+    QV = np.empty((nq + nv) * BLOCK)
+    W = np.empty(nn * _ROWS * BLOCK)
+    AS = np.empty(_ROWS * BLOCK)
+    FW = np.empty(nf * _ROWS * BLOCK) if with_frames else np.empty(0)
+    W[: _ROWS * BLOCK] = 0.0
+    W[:BLOCK] = 1.0
+    while True:
+        blk = _atomic_add(sync, 0, 1)
+        if blk >= nblocks:
+            break
+        a = blk * BLOCK
+        m = min(BLOCK, n - a)
+        qa = q[a : a + m]
+        for j in range(nq):
+            row = QV[j * BLOCK : (j + 1) * BLOCK]
+            for t in range(m):
+                row[t] = qa[t, j]
+        bad = 0
+        for j in range(nq):
+            lim = row_limit[j]
+            if lim < np.inf:
+                row = QV[j * BLOCK : (j + 1) * BLOCK]
+                big = 0.0
+                for t in range(m):
+                    big = max(big, abs(row[t]))
+                bad |= big > lim
+        if with_v:
+            va = v[a : a + m]
+            for j in range(nv):
+                row = QV[(nq + j) * BLOCK : (nq + j + 1) * BLOCK]
+                for t in range(m):
+                    row[t] = va[t, j]
+        flags[blk] = bad
+        for i in range(1, nn):
+            _node(W, QV, AS, i, parent[i], kind[i], mode[i], iq[i], ivr[i], P, L1,
+                  reals[i, R_SCALE], reals[i, R_OFFSET], reals[i, R_PITCH], vecs, screw, m,
+                  with_v)
+        _copy_out(W, out_dq, a, m, 8, 0)
+        if with_v:
+            _copy_out(W, out_tw, a, m, 6, 8)
+        if with_frames:
+            for f in range(nf):
+                _frame(W, FW, f, frame_node[f], F, m, with_v)
+            _copy_out(FW, out_f, a, m, 8, 0)
+            if with_v:
+                _copy_out(FW, out_ft, a, m, 6, 8)
+        _atomic_add(sync, 1, 1)
+    if opts[2] != 0:
+        while _atomic_add(sync, 1, 0) < nblocks:
+            pass
+
+
+#: angle rows are checked against this (sincos is trusted to SINCOS_LIMIT, see _trig)
+ANGLE_LIMIT = SINCOS_LIMIT

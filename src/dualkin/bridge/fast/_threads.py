@@ -1,0 +1,87 @@
+"""Work sharing between the calling thread and persistent helper threads (numba ``nogil``).
+
+Why not ``prange``: on this 2-core machine a numba parallel region cost 45–90 µs to start
+(workqueue layer, even with one thread) and OpenMP's spinning workers made a 2-thread
+kernel 5–10× slower than one thread whenever another process held a core (both measured
+under the load of a shared machine; benchmarks/README.md). Here the calling thread starts
+on the blocks at once and each helper joins when the OS schedules it, taking blocks from
+the same atomic counter (``fk_blocks``): a late helper costs nothing but its share of the
+work, and a call never waits for a thread to wake up unless that thread holds a block.
+
+This is plain :mod:`threading` with a queue per helper; the compiled function must release
+the GIL (``nogil=True``) and claim work from the ``sync`` counter it is given.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import threading
+
+__all__ = ["default_threads", "run_shared", "set_threads", "threads"]
+
+_lock = threading.Lock()
+_helpers: list[queue.Queue] = []
+_nthreads: int | None = None
+
+
+def default_threads() -> int:
+    """Threads used when none is set: the CPUs this process may run on (2 here)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def threads() -> int:
+    """Number of threads (the caller plus helpers) the kernels use."""
+    return _nthreads if _nthreads is not None else default_threads()
+
+
+def set_threads(n: int | None) -> None:
+    """Use n threads (the caller included) from now on; None restores the default."""
+    global _nthreads
+    if n is not None and (not isinstance(n, int) or n < 1):
+        raise ValueError(f"threads must be a positive int or None, got {n!r}")
+    _nthreads = n
+
+
+def _worker(jobs: queue.Queue) -> None:
+    while True:
+        fn, args = jobs.get()
+        try:
+            fn(*args)
+        except Exception:  # noqa: BLE001 - the caller computes every block it can claim
+            pass
+
+
+def _ensure(nhelpers: int) -> list[queue.Queue]:
+    with _lock:
+        while len(_helpers) < nhelpers:
+            jobs: queue.Queue = queue.Queue()
+            threading.Thread(target=_worker, args=(jobs,), daemon=True, name="dualkin-fk").start()
+            _helpers.append(jobs)
+        return _helpers[:nhelpers]
+
+
+def _reset_after_fork() -> None:  # threads do not survive fork()
+    global _helpers, _lock
+    _helpers = []
+    _lock = threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_reset_after_fork)
+
+
+def run_shared(fn, helper_args: tuple, caller_args: tuple, nthreads: int | None = None) -> None:
+    """Run ``fn(*helper_args)`` on the helpers and ``fn(*caller_args)`` here.
+
+    The two argument tuples differ only in the caller's "wait until every block is done"
+    flag: ``fn`` must share its work through a counter in the arguments and, for the
+    caller, return only when all of it is finished.
+    """
+    n = threads() if nthreads is None else nthreads
+    for jobs in _ensure(n - 1) if n > 1 else ():
+        jobs.put((fn, helper_args))
+    fn(*caller_args)

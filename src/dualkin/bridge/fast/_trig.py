@@ -1,0 +1,122 @@
+"""A vectorisable ``sincos`` for numba kernels (imports numba: load lazily).
+
+numba finds no SVML on this machine, so a loop that calls ``np.sin``/``np.cos`` stays
+scalar (≈ 10 ns a call, PERF.md). :func:`sincos` is branch-free straight-line code that
+LLVM vectorises inside a loop over the batch:
+
+* range reduction x = k·π/2 + y by fused multiply-adds with π/2 split into three doubles
+  (``_PIO2_1 + _PIO2_2 + _PIO2_3``); the first step is exact (the difference is a
+  multiple of 2⁻⁵² below 1, or Sterbenz for |k| = 1), so y carries one or two roundings;
+* the minimax polynomials of fdlibm/musl (``__sin``, ``__cos`` on |y| ≤ π/4) without the
+  argument-tail terms (half an ulp given up for a quarter fewer operations), cos with
+  musl's compensated 1 − z/2;
+* the quadrant k mod 4 by selects.
+
+Measured against 80-bit ``np.sin``/``np.cos`` of ``np.longdouble`` (tests/test_fast_trig.py):
+≤ 0.8 ulp for every |x| ≤ 10¹² tried (glibc's own: ≤ 0.52), ≈ 4 ns a pair in a vectorised
+loop against ≈ 20 ns for ``np.sin`` + ``np.cos``. Arguments beyond :data:`SINCOS_LIMIT`
+(2⁴⁰ ≈ 1.1·10¹² rad, past anything measured) are not trusted: the kernels flag the batch
+elements that have one and recompute them with the numpy reference.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, types
+from numba.extending import intrinsic
+
+__all__ = ["fma", "prefer_wide_vectors", "sincos", "sincos_array", "SINCOS_LIMIT"]
+
+#: fastmath flags of every kernel: only FMA contraction (a·b + c rounded once), never
+#: reassociation, so compensated sums (the reduction tail here) stay exact
+_FM = {"contract"}
+
+#: |x| above which :func:`sincos` is not trusted (the kernels fall back, see module doc)
+SINCOS_LIMIT = 2.0**40
+
+_INVPIO2 = 6.36619772367581382433e-01
+# π/2 = _PIO2_1 + _PIO2_2 + _PIO2_3 (three doubles, 159 bits)
+_PIO2_1 = 1.5707963267948966
+_PIO2_2 = 6.123233995736766e-17
+_PIO2_3 = -1.4973849048591698e-33
+
+# fdlibm / musl __sin and __cos minimax coefficients on [-π/4, π/4]
+_S1 = -1.66666666666666324348e-01
+_S2 = 8.33333333332248946124e-03
+_S3 = -1.98412698298579493134e-04
+_S4 = 2.75573137070700676789e-06
+_S5 = -2.50507602534068634195e-08
+_S6 = 1.58969099521155010221e-10
+_C1 = 4.16666666666666019037e-02
+_C2 = -1.38888888888741095749e-03
+_C3 = 2.48015872894767294178e-05
+_C4 = -2.75573143513906633035e-07
+_C5 = 2.08757232129817482790e-09
+_C6 = -1.13596475577881948265e-11
+
+
+@intrinsic
+def fma(typingctx, a, b, c):
+    """a·b + c with one rounding (``llvm.fma.f64``; a hardware FMA on x86-64 with FMA3)."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.fma(*args)
+
+    return sig, codegen
+
+
+@intrinsic
+def prefer_wide_vectors(typingctx):
+    """Mark the calling function ``"prefer-vector-width"="512"`` (an LLVM function attribute).
+
+    LLVM's default for Intel server CPUs is 256-bit vectors even where AVX-512 exists;
+    this CPU (``emeraldrapids``) runs the kernels' loops ≈ 1.8× faster with 512-bit
+    ones (sincos: 1.15 vs 2.1 ns, measured). The attribute is a tuning hint, harmless on
+    CPUs without AVX-512. llvmlite only lets known attribute names through its ``add``,
+    so the string attribute is added to the underlying set directly; should that ever
+    fail the function is simply compiled with the default width.
+    """
+    sig = types.none()
+
+    def codegen(context, builder, signature, args):
+        try:
+            set.add(builder.function.attributes, '"prefer-vector-width"="512"')
+        except Exception:  # noqa: BLE001 - a tuning hint only  # pragma: no cover
+            pass
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@njit(cache=True, inline="always", fastmath=_FM)
+def sincos(x):
+    """(sin x, cos x) of a float64, ≤ 1 ulp for |x| ≤ SINCOS_LIMIT; branch-free."""
+    fn = np.rint(x * _INVPIO2)
+    r1 = fma(-fn, _PIO2_1, x)  # exact (see module docstring)
+    y = fma(-fn, _PIO2_2, r1) - fn * _PIO2_3
+    z = y * y
+    ws = z * z
+    rs = _S2 + z * (_S3 + z * _S4) + z * ws * (_S5 + z * _S6)
+    s = y + (z * y) * (_S1 + z * rs)
+    rc = z * (_C1 + z * (_C2 + z * _C3)) + ws * ws * (_C4 + z * (_C5 + z * _C6))
+    hz = 0.5 * z
+    wc = 1.0 - hz
+    c = wc + (((1.0 - wc) - hz) + z * rc)
+    k = np.int64(fn)
+    swap = (k & 1) != 0
+    sn = c if swap else s
+    cs = s if swap else c
+    sn = -sn if (k & 2) != 0 else sn
+    cs = -cs if ((k + 1) & 2) != 0 else cs
+    return sn, cs
+
+
+@njit(cache=True, fastmath=_FM)
+def sincos_array(x, s, c):
+    """Vectorised loop: s[i], c[i] = sincos(x[i]) for 1-d float64 arrays (tests, benchmarks)."""
+    prefer_wide_vectors()
+    for i in range(x.size):
+        a, b = sincos(x[i])
+        s[i] = a
+        c[i] = b
