@@ -170,8 +170,8 @@ def test_twenty_revolutions_in_cayley_coordinates(n):
     assert pose_error(r.final_pose, final) <= INTEGRATION_FINAL_POSE
     member = Cayley(n)
     margins = member.singularity_margin(r.coordinates)
-    assert margins.min() >= 0.5 * np.pi  # the switch margin: never near the singular set
-    bound = np.tan(np.pi / 4) if n == 1 else np.tan(3 * np.pi / (4 * n))
+    assert margins.min() >= 0.75 * np.pi  # the switch margin: never near the singular set
+    bound = np.tan(np.pi / 8) if n == 1 else np.tan(5 * np.pi / (8 * n))
     assert np.linalg.norm(r.coordinates.real, axis=-1).max() <= bound + 1e-12
     translation = np.linalg.norm(r.poses.translation(), axis=-1)
     assert np.all(np.linalg.norm(r.coordinates.dual, axis=-1) <= 2.0 * (1.0 + translation))
@@ -197,8 +197,8 @@ def test_twenty_revolutions_in_cayley_coordinates(n):
 
 
 def test_euler_switches_to_the_equivalent_vector():
-    """Past |α| = 1.5π the Euler vector is replaced by the vector of norm 2π − |α| (the principal
-    log, pin.log6), and the integration carries on through many turns."""
+    """Past |α| = 1.25π (margin 3π/4) the Euler vector is replaced by the vector of norm 2π − |α|
+    (the principal log, pin.log6), and the integration carries on through many turns."""
     nu = pin.Motion(np.array([0.3, -0.1, 0.2]), 3.0 * AXIS)
     T = 6.0
     r = integrate(lambda t: nu.vector, pin.SE3.Identity(), (0.0, T), Euler(), rtol=1e-11, atol=1e-11)
@@ -208,7 +208,7 @@ def test_euler_switches_to_the_equivalent_vector():
         after = r.coordinates[k]
         log = pin.log6(pin.SE3(r.poses[k].matrix())).vector
         assert np.abs(np.concatenate([after.dual, after.real]) - log).max() <= 1e-9
-        assert e.margin_from < 0.5 * np.pi <= e.margin_to
+        assert e.margin_from < 0.75 * np.pi and e.margin_to >= np.pi - 1e-9
     assert pose_error(r.final_pose, dq(pin.exp6(T * nu))) <= INTEGRATION_FINAL_POSE
 
 
@@ -303,7 +303,7 @@ def test_switching_none_refuses_to_reach_the_singularity():
     # a DOPRI5 first step of 10 s is cut down to the margin instead of jumping over |α| = 2π
     r = integrate(lambda t: nu.vector, I, (0.0, 10.0), "euler", step=10.0, rtol=1e-11, atol=1e-11)
     assert pose_error(r.final_pose, dq(pin.exp6(10.0 * nu))) <= 1e-9
-    assert np.abs(r.coordinates.real).max() <= 2 * np.pi - np.pi / 8
+    assert np.abs(r.coordinates.real).max() <= 2 * np.pi - 3 * np.pi / 16
     # recentering can be chosen for any member, and branch switching only with shadows
     r = integrate(lambda t: nu.vector, I, (0.0, 5.0), lambert(), switching="recenter")
     assert r.switches and {e.kind for e in r.switches} == {"recenter"}

@@ -6,7 +6,7 @@ Every chart has a singular set — Cayley-n: |**v**| → ∞ and q_n = 0 (rotati
 rotating body reaches after at most one or two turns. The integrator therefore watches the
 member's ``singularity_margin`` (the rotation angle, in radians, the pose can still turn
 before the chart degenerates; comparable across members) and, when it drops below
-``switch_margin`` (π/2 by default, 3π/4 for re-centred charts), re-expresses the *same pose*
+``switch_margin`` (3π/4 by default), re-expresses the *same pose*
 in a chart far from its singular set:
 
 * ``"branch"`` (Cayley-n / caym with n ≥ 2): the best shadow branch,
@@ -30,7 +30,7 @@ import numpy as np
 from ..algebra import DualVector
 from ..cayley import Cayley, CaymParameterization, Euler
 from ..quaternion import DualQuaternion
-from .dcay import chart_margin_from_phi, dcay_inv_kernel
+from .dcay import dcay_inv_kernel
 from .tangent import apply_operator, as_parameterization, operator_functions
 
 __all__ = ["Chart", "SWITCHING_MODES"]
@@ -120,10 +120,10 @@ class Chart:
         """(**v̇**, margin): the rate and the chart margin at **v** together (one pass for Cayley-n)."""
         if self._cayley_n is not None:  # fused fast path, same coefficients
             n = self._cayley_n
-            real, dual, phi = dcay_inv_kernel(
+            real, dual, margin = dcay_inv_kernel(
                 v.real, v.dual, twist.real, twist.dual, n, frame == "body"
             )
-            return DualVector._new(real, dual), chart_margin_from_phi(phi, n)
+            return DualVector._new(real, dual), margin
         if self._caym:
             return self._caym_rate_and_margin(v, twist, frame)
         margin = self.margin(v)
@@ -161,12 +161,12 @@ class Chart:
             return real, dual
 
         if frame == "spatial":
-            ur, ud, phi = dcay_inv_kernel(wr, wd, twist.real, twist.dual, n, False)
+            ur, ud, margin = dcay_inv_kernel(wr, wd, twist.real, twist.dual, n, False)
             real, dual = j_inv(ur, ud)
         else:
             xr, xd = j_inv(twist.real, twist.dual)
-            real, dual, phi = dcay_inv_kernel(wr, wd, xr, xd, n, True)
-        return DualVector._new(real, dual), chart_margin_from_phi(phi, n)
+            real, dual, margin = dcay_inv_kernel(wr, wd, xr, xd, n, True)
+        return DualVector._new(real, dual), margin
 
     # --- switching ---------------------------------------------------------------------------
     def switch(

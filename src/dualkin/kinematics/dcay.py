@@ -125,13 +125,15 @@ def dcay_inv_apply(v: DualVector, n: int, twist: DualVector, frame: str = "spati
 
 
 def dcay_inv_kernel(vr, vd, xr, xd, n: int, body: bool):
-    """(real, dual, φ) of dcay_n^{−1}(**v**)**x** (or dcay_n^{−T}**x** if ``body``) on raw arrays,
-    with φ = arctan|Re **v**| (for the chart margin). ``ValueError`` where q_n = 0."""
+    """(real, dual, margin) of dcay_n^{−1}(**v**)**x** (or dcay_n^{−T}**x** if ``body``) on raw
+    arrays, with the chart margin :func:`chart_margin_from_phi` of **v**. ``ValueError`` where
+    q_n = 0 (margin 0)."""
     y = np.einsum("...i,...i->...", vr, vr)
     yd = 2.0 * np.einsum("...i,...i->...", vr, vd)
     phi = np.arctan(np.sqrt(y))
-    bad = _singular_phi(phi, n)
-    if bad.any():
+    margin = chart_margin_from_phi(phi, n)
+    if not np.all(margin > 2.0 * n * _SINGULAR_ANGLE):  # q_n = 0 (or |v| overflowing)
+        bad = _singular_phi(phi, n) | ~(margin > 2.0 * n * _SINGULAR_ANGLE)
         _raise_singular(phi, bad, n)
     S = scalar_arrays(y, n, r=False, phi=phi)
     P, Q, s = S["P"], S["Q"], S["s"]
@@ -142,7 +144,7 @@ def dcay_inv_kernel(vr, vd, xr, xd, n: int, body: bool):
     c_d = yd * ((0.5 / n) * S["ds"] * iq - c * S["dQ"] * iq)
     b = np.full_like(y, 0.5 if body else -0.5)
     real, dual = apply_arrays(a, a_d, b, np.zeros_like(y), c, c_d, vr, vd, xr, xd)
-    return real, dual, phi
+    return real, dual, margin
 
 
 def _reciprocal(x: DualNumber) -> DualNumber:

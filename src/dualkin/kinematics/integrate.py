@@ -29,7 +29,17 @@ from .frames import check_frame
 from .result import IntegrationResult, SwitchEvent
 from .steppers import DOPRI5, RK4, error_norm, next_step, rk_step
 
-__all__ = ["integrate", "METHODS", "NON_MINIMAL_FORMS", "TwistFunctionError"]
+__all__ = [
+    "integrate",
+    "METHODS",
+    "NON_MINIMAL_FORMS",
+    "DEFAULT_SWITCH_MARGIN",
+    "TwistFunctionError",
+]
+
+#: default ``switch_margin`` of :func:`integrate` (radians of rotation left before the chart's
+#: singular set)
+DEFAULT_SWITCH_MARGIN = 0.75 * np.pi
 
 #: accepted ``method`` values (``"adaptive"`` is ``"dopri5"``)
 METHODS = ("rk4", "dopri5", "adaptive")
@@ -192,8 +202,9 @@ def integrate(
             ``"reflect"``, ``"recenter"``, ``"none"`` (:mod:`dualkin.kinematics.charts`).
         switch_margin: switch chart when the member's ``singularity_margin`` (the rotation
             angle left before the chart degenerates, radians) drops below this; in (0, π).
-            Default π/2, and 3π/4 for re-centred charts (the Gibbs vector stays in
-            |v| ≤ tan(π/8), where it is nearly linear: fewer, never rejected steps). No step
+            Default :data:`DEFAULT_SWITCH_MARGIN` = 3π/4: after a switch the margin is ≥ π, so
+            this leaves π/4 of hysteresis and keeps the coordinates where the charts are
+            nearly linear (fewer steps than π/2 for the same tolerance). No step
             is taken that could turn the pose closer than ``switch_margin / 4`` to the
             singular set, nor a stage evaluated there (the step is shortened or rejected; for
             RK4 an error asks for a smaller step).
@@ -229,9 +240,7 @@ def integrate(
     if switching not in SWITCHING_MODES:
         raise ValueError(f"switching must be one of {SWITCHING_MODES}, got {switching!r}")
     if switch_margin is None:
-        model = _resolve_form(form, switching, 0.0)
-        recentred = model.minimal and model.chart.mode == "recenter"
-        switch_margin = 0.75 * np.pi if recentred else 0.5 * np.pi
+        switch_margin = DEFAULT_SWITCH_MARGIN
     switch_margin = _positive(switch_margin, "switch_margin")
     if switch_margin >= np.pi:
         raise ValueError(
