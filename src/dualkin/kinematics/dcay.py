@@ -26,6 +26,7 @@ import numpy as np
 from ..algebra import DualNumber, DualTensor, DualVector
 from ..cayley.polynomials import check_order
 from .axial import AxialTensor, apply_arrays, constant
+from .frames import check_frame
 from .polynomials import cayley_scalars, scalar_arrays
 
 __all__ = [
@@ -120,7 +121,12 @@ def dcay_inv_apply(v: DualVector, n: int, twist: DualVector, frame: str = "spati
     The same coefficients as :func:`dcay_inv_axial`, fused on raw arrays (the integrators'
     right-hand side). ``ValueError`` where q_n = 0.
     """
-    real, dual, _ = dcay_inv_kernel(v.real, v.dual, twist.real, twist.dual, n, frame == "body")
+    v = _require_vector(v)
+    n = check_order(n)
+    if not isinstance(twist, DualVector):
+        raise TypeError(f"twist must be a DualVector ω + εv, got {type(twist).__name__}")
+    body = check_frame(frame) == "body"
+    real, dual, _ = dcay_inv_kernel(v.real, v.dual, twist.real, twist.dual, n, body)
     return DualVector._new(real, dual)
 
 
