@@ -218,6 +218,15 @@ def integrate(
         ``branches``, ``references``, ``switches``, ``n_steps``, ``n_rejected``,
         ``n_evaluations``; ``B`` is ``B0`` broadcast with the twist's batch.
 
+    Example:
+        A screw motion — 1 rad/s about z while moving 0.1 m/s along z — for 20 s (over three
+        turns) in Cayley-3 coordinates, which switch to the best shadow branch as needed::
+
+            spin = lambda t: np.array([0.0, 0.0, 0.1, 0.0, 0.0, 1.0])  # [v, ω]
+            r = integrate(spin, DualQuaternion.identity(), (0.0, 20.0), "cayley3")
+            r.final_pose.translation()   # ≈ [0, 0, 2]
+            [(e.time, e.branch_from, e.branch_to) for e in r.switches]
+
     Raises:
         TypeError / ValueError: bad arguments (naming them); :class:`TwistFunctionError` (a
         ``ValueError``) when the twist function returns a wrong shape, NaN or inf (naming the
