@@ -701,8 +701,11 @@ def test_draw_scene_nodes_and_transforms(static_scene, panda_robot):
     sc = static_scene
     model = sc.model
     axes = {f"joint_axes/{model.names[a.joint]}" for a in sc.joint_axes}
-    assert set(vw.overlay_names) == axes | OVERLAY_NAMES_STATIC
+    frames = {f"joint_frames/{model.names[j]}" for j in range(1, model.njoints)}
+    assert set(vw.overlay_names) == axes | frames | OVERLAY_NAMES_STATIC
     assert len(axes) == 9 and fake.animation is None
+    assert not any(vw.overlay_visible(f) for f in frames)            # drawn hidden
+    assert all(vw.overlay_visible(n) for n in axes | OVERLAY_NAMES_STATIC)
     # robot meshes at the dual-FK placements == Pinocchio's geometry placements
     data, gdata = model.createData(), panda_robot.visual_model.createData()
     pin.forwardKinematics(model, data, sc.q[0], sc.v[0])
@@ -730,6 +733,10 @@ def test_draw_scene_nodes_and_transforms(static_scene, panda_robot):
         assert np.allclose(np.abs(line[:3, 1] @ u), 1.0, atol=VIZ_EXACT)
         assert np.linalg.norm(np.cross(line[:3, 3] - point, u)) < 1e-10
         assert (f"{node}/helix" in fake.objects) == np.isfinite(pitch)
+    for j in range(1, model.njoints):                     # joint frames: triads at oMi
+        node = f"{viz.OVERLAY_ROOT}/joint_frames/{model.names[j]}"
+        assert np.allclose(fake.transforms[node], data.oMi[j].homogeneous, atol=VIZ_EXACT)
+        assert fake.properties[node]["visible"] is False
     # the end-effector triad == Pinocchio's oMf; the displacement and twist lines
     fid = sc.ee_frame
     assert np.allclose(fake.transforms[paths["ee"]], data.oMf[fid].homogeneous, atol=VIZ_EXACT)
@@ -744,6 +751,9 @@ def test_draw_scene_nodes_and_transforms(static_scene, panda_robot):
     assert np.allclose(line[:3, 1], vel.angular / np.linalg.norm(vel.angular), atol=1e-10)
     with pytest.raises(ValueError, match="unknown overlays"):
         viz.draw_scene(vw, sc, overlays=["nope"])
+    shown = viz.Viewer(viewer=FakeVisualizer())
+    viz.draw_scene(shown, sc, overlays=["joint_frames"])          # named: shown
+    assert all(shown.overlay_visible(n) for n in shown.overlay_names)
 
 
 def test_animation_export_equals_batched_dual_fk(animated_scene, tmp_path):
@@ -777,6 +787,9 @@ def test_animation_export_equals_batched_dual_fk(animated_scene, tmp_path):
     for ax in sc.joint_axes:
         node = f"{viz.OVERLAY_ROOT}/joint_axes/{sc.model.names[ax.joint]}"
         assert np.allclose(anim[node].matrices, ref[:, ax.joint], atol=VIZ_ANIMATION)
+    for j in range(1, sc.model.njoints):
+        node = f"{viz.OVERLAY_ROOT}/joint_frames/{sc.model.names[j]}"
+        assert np.allclose(anim[node].matrices, ref[:, j], atol=VIZ_ANIMATION)
     options = [c for c in cmds if c["type"] == "set_animation"][0]["options"]
     assert options["play"] is False
     # the integrated path and the branch markers are in the page

@@ -92,22 +92,16 @@ def _numbers(values, size: int, what: str, size_name: str, robot: str):
 
 
 def _configuration(args, robot):
-    import numpy as np
-    import pinocchio as pin
-
     from ..robots import random_configurations
+    from ..viz import named_configuration
 
     model = robot.model
     if args.q is None:
         return None
     if len(args.q) == 1 and args.q[0] in ("neutral", "random", "reference"):
-        key = args.q[0]
-        if key == "neutral":
-            return np.array(pin.neutral(model))
-        if key == "random":
+        if args.q[0] == "random":
             return random_configurations(model, 1, rng=args.seed)[0]
-        refs = list(model.referenceConfigurations)
-        return np.array(refs[0].data()) if refs else np.array(pin.neutral(model))
+        return named_configuration(model, args.q[0])
     return _numbers(args.q, model.nq, "q", "nq", robot.name)
 
 
@@ -165,6 +159,20 @@ def _serve(viewer) -> int:
         for sig, handler in old.items():
             signal.signal(sig, handler)
         viewer.close()
+
+
+def _overlay_summary(vw) -> str:
+    """``joint_axes (9), joint_frames (10, hidden), twist, …``: groups in drawing order."""
+    groups: dict[str, list[bool]] = {}
+    for name in vw.overlay_names:
+        groups.setdefault(name.split("/", 1)[0], []).append(vw.overlay_visible(name))
+    parts = []
+    for group, shown in groups.items():
+        notes = [str(len(shown))] if len(shown) > 1 else []
+        if not any(shown):
+            notes.append("hidden")
+        parts.append(group + (f" ({', '.join(notes)})" if notes else ""))
+    return ", ".join(parts)
 
 
 def run(args) -> int:
@@ -229,7 +237,7 @@ def run(args) -> int:
         print(f"dualkin view — {scene.summary()[0]}")
         for line in scene.summary()[1:]:
             print(f"  {line}")
-        print(f"  overlays: {', '.join(vw.overlay_names)}")
+        print(f"  overlays: {_overlay_summary(vw)}")
         if args.html is not None:
             print(f"wrote {args.html} (self-contained HTML"
                   + (f", animation of {scene.n_frames} key frames)" if scene.animated else ")"))

@@ -40,6 +40,7 @@ from .dualscene import (
     JointAxis,
     SwitchMarker,
     compute_scene,
+    named_configuration,
     resolve_robot,
 )
 from .geometry import (
@@ -77,6 +78,7 @@ from .scene_html import (
 from .server import MeshcatServer, ServerError
 from .trajectory import JointTrajectory, KeyframeTrajectory, SmoothSweep, as_trajectory
 from .view import (
+    HIDDEN_OVERLAYS,
     OVERLAY_COLORS,
     OVERLAYS,
     auto_camera,
@@ -93,6 +95,7 @@ from .viewer import OVERLAY_ROOT, ROBOT_ROOT, ExportError, Viewer
 
 __all__ = [
     "DEFAULT_SWITCH_MARGIN",
+    "HIDDEN_OVERLAYS",
     "OVERLAYS",
     "OVERLAY_COLORS",
     "OVERLAY_ROOT",
@@ -136,6 +139,7 @@ __all__ = [
     "read_png",
     "read_scene_commands",
     "render_png",
+    "named_configuration",
     "render_png_cli",
     "resolve_robot",
     "scene_animation",

@@ -35,7 +35,7 @@ from .geometry import screw_from_twist
 from .trajectory import JointTrajectory, SmoothSweep, as_trajectory
 
 __all__ = ["DEFAULT_SWITCH_MARGIN", "DualScene", "JointAxis", "SwitchMarker", "compute_scene",
-           "resolve_robot"]
+           "named_configuration", "resolve_robot"]
 
 #: the integrator's chart-switch threshold (radians; :func:`dualkin.kinematics.integrate`'s
 #: default): a chart switch when the Cayley-n margin falls below it
@@ -165,6 +165,17 @@ class DualScene:
         return out
 
 
+def named_configuration(model, name: str = "reference") -> np.ndarray:
+    """``"neutral"`` (``pin.neutral``) or ``"reference"`` (the model's first reference
+    configuration, else neutral) as an (nq,) array."""
+    import pinocchio as pin
+
+    if name not in ("neutral", "reference"):
+        raise ValueError(f"configuration name must be 'neutral' or 'reference', got {name!r}")
+    refs = list(model.referenceConfigurations) if name == "reference" else []
+    return np.array(refs[0].data()) if refs else np.array(pin.neutral(model))
+
+
 def resolve_robot(robot, visual_model=None, collision_model=None):
     """``(name, model, visual_model, collision_model, end_effector)`` from a
     :class:`dualkin.robots.Robot`, a robot name or path (:func:`dualkin.robots.load`), or a
@@ -253,7 +264,6 @@ def compute_scene(robot, q=None, *, v=None, animate: bool = False, n: int = 60,
 
     Raises ``ValueError`` for an unknown frame, a wrong q/v shape or a bad option.
     """
-    import pinocchio as pin
 
     from ..bridge.model import DualModel
     from .view import pinocchio_placements
@@ -271,8 +281,7 @@ def compute_scene(robot, q=None, *, v=None, animate: bool = False, n: int = 60,
     fid = _frame_index(dm, model, frame, default_ee)
 
     if q is None:
-        refs = list(model.referenceConfigurations)
-        q = np.array(refs[0].data()) if refs else np.array(pin.neutral(model))
+        q = named_configuration(model, "reference")
     animated = bool(animate) or isinstance(q, JointTrajectory) or np.ndim(q) == 2
     if not isinstance(q, JointTrajectory):
         q = np.asarray(q, dtype=float)

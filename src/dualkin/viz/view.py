@@ -9,6 +9,7 @@ switches; a Pinocchio ghost) and :func:`draw_scene` puts it in a
     robots/robot        the robot, placed by dual FK (animated: one track per mesh)
     robots/ghost        translucent copy placed by Pinocchio (collision meshes by default)
     overlays/joint_axes/<joint>   joint screw axes (drawn in the joint frame, node = oMi)
+    overlays/joint_frames/<joint> joint frames from the dual quaternions (hidden at first)
     overlays/displacement_axis    Mozzi–Chasles axis of the end-effector pose, helix = pitch
     overlays/twist                instantaneous screw axis of the end-effector spatial twist
     overlays/ee                   end-effector frame from dual FK (animated)
@@ -35,7 +36,7 @@ from .dualscene import DEFAULT_SWITCH_MARGIN, DualScene, compute_scene
 from .geometry import unit
 from .viewer import Viewer
 
-__all__ = ["OVERLAY_COLORS", "OVERLAYS", "auto_camera", "check_output_path",
+__all__ = ["HIDDEN_OVERLAYS", "OVERLAY_COLORS", "OVERLAYS", "auto_camera", "check_output_path",
            "default_ee_frame", "draw_scene", "frame_placements", "joint_screw_axes",
            "pinocchio_placements", "sweep", "view"]
 
@@ -152,8 +153,10 @@ OVERLAY_COLORS = {
 #: the ghost's colour (a translucent blue: Pinocchio placements, drawn over the dual-FK robot)
 GHOST_COLOR = 0x2090FF
 #: every overlay :func:`draw_scene` can draw, in drawing order
-OVERLAYS = ("joint_axes", "displacement_axis", "twist", "ee", "ee_cayley", "ee_path",
-            "branch_switches")
+OVERLAYS = ("joint_axes", "joint_frames", "displacement_axis", "twist", "ee", "ee_cayley",
+            "ee_path", "branch_switches")
+#: overlays drawn hidden (toggle them in meshcat's scene tree or with set_overlay_visible)
+HIDDEN_OVERLAYS = ("joint_frames",)
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9_.\-]")
 
@@ -180,7 +183,8 @@ def _extent(scene: DualScene) -> float:
 def draw_scene(viewer: Viewer, scene: DualScene, *, ghost: bool = True, overlays=None,
                play: bool = True, repetitions: int = 1) -> dict[str, str]:
     """Draw a :class:`DualScene` (robot, ghost, overlays; animated when the scene is) into
-    ``viewer``. ``overlays``: names from :data:`OVERLAYS` (default all that apply).
+    ``viewer``. ``overlays``: names from :data:`OVERLAYS` (default all that apply, those of
+    :data:`HIDDEN_OVERLAYS` drawn hidden; named explicitly, they are shown).
     Returns ``{name: meshcat path}`` of the robots and overlays drawn."""
     wanted = set(OVERLAYS if overlays is None else overlays)
     unknown = wanted - set(OVERLAYS)
@@ -210,6 +214,14 @@ def draw_scene(viewer: Viewer, scene: DualScene, *, ghost: bool = True, overlays
             viewer.set_overlay_pose(name, oMi[0, ax.joint])
             if scene.animated:
                 tracks[paths[name]] = oMi[:, ax.joint]
+    if "joint_frames" in wanted:
+        # every joint's frame, the unit dual quaternion of dual FK as a triad (hidden)
+        visible = "joint_frames" not in HIDDEN_OVERLAYS or overlays is not None
+        for j in range(1, scene.model.njoints):
+            name = f"joint_frames/{_UNSAFE.sub('_', str(scene.model.names[j]))}"
+            paths[name] = viewer.draw_triad(name, oMi[0, j], 0.08 * s, visible=visible)
+            if scene.animated:
+                tracks[paths[name]] = oMi[:, j]
     if "displacement_axis" in wanted:
         ds = scene.displacement_screw(0)
         if ds is not None:
