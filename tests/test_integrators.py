@@ -240,16 +240,19 @@ def _panda():
         return example_robot_data.load("panda").model
 
 
-@pytest.mark.parametrize(("n", "frame"), [(3, "body"), (2, "spatial"), (5, "body")])
+@pytest.mark.parametrize(("n", "frame"), [(3, "body"), (2, "spatial"), (1, "body")])
 def test_robot_end_effector_twist_integrates_to_pinocchio_placement(n, frame):
     """Drive the Panda along q(t), take the end-effector twist Pinocchio reports (LOCAL or
-    WORLD), integrate it in Cayley-n coordinates: land on Pinocchio's final placement."""
+    WORLD), integrate it in Cayley-n coordinates: land on Pinocchio's final placement. The
+    flange joint swings by ±5.5 rad (Pinocchio's kinematics ignore the joint limits), so the
+    hand turns far enough for the chart to switch."""
     model = _panda()
     data = model.createData()
     fid = model.getFrameId("panda_hand_tcp")
     rng = np.random.default_rng(3)
     q0 = pin.neutral(model) + 0.3 * rng.normal(size=model.nq)
     amp = 0.6 * rng.normal(size=model.nq)
+    amp[6] = 5.5
     omega = rng.uniform(1.0, 2.5, size=model.nq)
     ref = pin.LOCAL if frame == "body" else pin.WORLD
 
@@ -264,11 +267,13 @@ def test_robot_end_effector_twist_integrates_to_pinocchio_placement(n, frame):
         pin.framesForwardKinematics(model, data, q(t))
         return data.oMf[fid].copy()
 
-    T = 2.0
+    T = 3.0
     r = integrate(twist, placement(0.0), (0.0, T), Cayley(n), frame=frame, rtol=1e-11, atol=1e-11)
     assert pose_error(r.final_pose, dq(placement(T))) <= INTEGRATION_FINAL_POSE
     mid = len(r.times) // 2
     assert pose_error(r.poses[mid], dq(placement(float(r.times[mid])))) <= INTEGRATION_FINAL_POSE
+    assert len(r.switches) >= 1
+    assert {e.kind for e in r.switches} == ({"recenter"} if n == 1 else {"branch"})
 
 
 # --- misc ---------------------------------------------------------------------------------------------
