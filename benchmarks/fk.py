@@ -12,6 +12,8 @@ get the quiet moments of a shared machine:
 * ``pin FK+v`` / ``dual FK+v``: the same with velocities (data.v / the LOCAL dual twists).
 
 Times are per configuration (µs); ``ratio`` = pin / dual (> 1: the dual batch is faster).
+By default the clock is the CPU time of this process (``--clock cpu``): on a shared machine
+the elapsed time also counts the waits for a core; ``--clock wall`` measures elapsed time.
 The machine is shared and noisy (PERF.md): only ratios measured side by side mean anything.
 """
 
@@ -28,15 +30,17 @@ import pinocchio as pin
 from dualkin.bridge.model import DualModel
 from dualkin.robots import load, random_configurations, random_velocities
 
+CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
 
-def best_time(fn, repeat: int, number: int) -> float:
-    """Best wall time of ``fn`` over ``repeat`` runs of ``number`` calls, per call."""
+
+def best_time(fn, repeat: int, number: int, clock=time.process_time) -> float:
+    """Best time of ``fn`` over ``repeat`` runs of ``number`` calls, per call."""
     best = float("inf")
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(number):
             fn()
-        best = min(best, (time.perf_counter() - t0) / number)
+        best = min(best, (clock() - t0) / number)
     return best
 
 
@@ -67,7 +71,7 @@ def callables(dm, model, data, Q, V, backend: str):
     }
 
 
-def bench_robot(name: str, sizes, repeat: int, seed: int, backend: str = "numpy"):
+def bench_robot(name: str, sizes, repeat: int, seed: int, backend: str = "numpy", clock="cpu"):
     model = load(name, geometry=False).model
     data = model.createData()
     dm = DualModel(model, name)
@@ -76,13 +80,13 @@ def bench_robot(name: str, sizes, repeat: int, seed: int, backend: str = "numpy"
         Q = random_configurations(model, n, rng=seed)
         V = random_velocities(model, n, rng=seed + 1)
         fns = callables(dm, model, data, Q, V, backend)
-        number = 2000 if n == 1 else max(1, 2_000 // n)
+        number = 2000 if n == 1 else max(1, 20_000 // n)
         for fn in fns.values():  # warm up (allocations, caches, compiled kernels)
             fn()
         t = dict.fromkeys(fns, np.inf)
         for _ in range(repeat):  # interleaved: both sides see the same machine state
             for key, fn in fns.items():
-                t[key] = min(t[key], best_time(fn, 1, number))
+                t[key] = min(t[key], best_time(fn, 1, number, CLOCKS[clock]))
         per = {k: v / n * 1e6 for k, v in t.items()}
         rows.append((name, model.njoints - 1, n, per))
     return rows
@@ -95,6 +99,13 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=15)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument(
+        "--clock",
+        default="cpu",
+        choices=sorted(CLOCKS),
+        help="cpu: CPU time of this process (default; on a shared machine wall time also"
+        " counts the waits for a core), wall: elapsed time",
+    )
+    ap.add_argument(
         "--backend",
         default="numpy",
         choices=["numpy", "numba", "auto"],
@@ -103,8 +114,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     print(
         f"numpy {np.__version__}, pinocchio {pin.__version__}, python {platform.python_version()},"
-        f" {os.cpu_count()} CPUs, backend {args.backend}; per-configuration times in µs,"
-        f" best of {args.repeat}"
+        f" {os.cpu_count()} CPUs, backend {args.backend}; per-configuration {args.clock} times"
+        f" in µs, best of {args.repeat}"
     )
     head = (
         f"{'robot':<11} {'joints':>6} {'N':>7} | {'pin FK':>8} {'dual FK':>8} {'ratio':>6} |"
@@ -113,7 +124,9 @@ def main(argv=None) -> int:
     print(head)
     print("-" * len(head))
     for name in args.robots:
-        for robot, nj, n, p in bench_robot(name, args.sizes, args.repeat, args.seed, args.backend):
+        for robot, nj, n, p in bench_robot(
+            name, args.sizes, args.repeat, args.seed, args.backend, args.clock
+        ):
             print(
                 f"{robot:<11} {nj:>6} {n:>7} | {p['pin']:8.3f} {p['dual']:8.3f}"
                 f" {p['pin'] / p['dual']:6.2f} | {p['pin_v']:8.3f} {p['dual_v']:9.3f}"
