@@ -186,7 +186,7 @@ def test_static_dual_view_of_panda(browser, scene, camera, empty_image, tmp_path
     stats["end_vs_start"] = differing(end, shots["robot"])
     stats["hidden_vs_empty"] = differing(hidden, empty_image)
     stats["load_s"] = round(load_s, 1)
-    print("static export, animation and hidden scene:", stats)
+    print("static pixel statistics (with animation and hidden scene):", stats)
     assert stats["end_vs_start"] > VIZ_ANIMATION_FRACTION
     assert stats["hidden_vs_empty"] < VIZ_SAME_SCENE_FRACTION
 

@@ -32,12 +32,6 @@ from dualkin import viz  # noqa: E402
 HAVE_CHROMIUM = os.path.exists("/usr/bin/chromium")
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def robot_pixels(img: np.ndarray) -> float:
     """Fraction of light, unsaturated pixels: panda's white shells (meshcat's default
     background is a saturated blue gradient)."""
@@ -72,8 +66,12 @@ def test_view_writes_html_and_png_and_leaves_no_process(tmp_path):
 
 
 def test_view_serves_until_sigint_and_leaves_no_process(tmp_path):
+    """Also: the asked-for HTTP port is busy, so the next free one is taken."""
     marker = uuid.uuid4().hex
-    port = free_port()
+    blocker = socket.socket()
+    blocker.bind(("127.0.0.1", 0))
+    blocker.listen(1)
+    port = blocker.getsockname()[1]
     proc = subprocess.Popen(
         dualkin_command() + ["view", "panda", "--port", str(port)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -92,7 +90,7 @@ def test_view_serves_until_sigint_and_leaves_no_process(tmp_path):
                 break
         assert url is not None, "".join(lines) + proc.stderr.read()
         assert url.startswith("http://127.0.0.1:") and url.endswith("/static/")
-        assert int(url.rsplit(":", 1)[1].split("/")[0]) >= port
+        assert int(url.rsplit(":", 1)[1].split("/")[0]) > port         # busy one skipped
         with urllib.request.urlopen(url, timeout=10) as page:
             assert page.status == 200 and b"MeshCat" in page.read()
         servers = [p for p, c in marked_processes(marker) if "_meshcat_server" in c]
@@ -106,6 +104,7 @@ def test_view_serves_until_sigint_and_leaves_no_process(tmp_path):
         assert "stopped" in rest and "Traceback" not in err
         assert wait_no_marked(marker) == []
     finally:
+        blocker.close()
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
