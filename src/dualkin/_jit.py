@@ -1,4 +1,8 @@
-"""A vectorisable ``sincos`` for numba kernels (imports numba: load lazily).
+"""numba helpers for dualkin's compiled kernels (imports numba: import it lazily, never from
+``dualkin/__init__``): a vectorisable ``sincos`` and ``atan2``, ``fma``, and the
+wide-vector hint.
+
+A vectorisable ``sincos``.
 
 numba finds no SVML on this machine, so a loop that calls ``np.sin``/``np.cos`` stays
 scalar (≈ 10 ns a call, PERF.md). :func:`sincos` is branch-free straight-line code that
@@ -25,7 +29,14 @@ import numpy as np
 from numba import njit, types
 from numba.extending import intrinsic
 
-__all__ = ["fma", "prefer_wide_vectors", "sincos", "sincos_array", "SINCOS_LIMIT"]
+__all__ = [
+    "SINCOS_LIMIT",
+    "atan2_nonneg",
+    "fma",
+    "prefer_wide_vectors",
+    "sincos",
+    "sincos_array",
+]
 
 #: fastmath flags of every kernel: only FMA contraction (a·b + c rounded once), never
 #: reassociation, so compensated sums (the reduction tail here) stay exact
@@ -120,3 +131,55 @@ def sincos_array(x, s, c):
         a, b = sincos(x[i])
         s[i] = a
         c[i] = b
+
+
+# fdlibm atan: minimax on |x| < 7/16 and the split constants of π/4, π/2
+_AT = (
+    3.33333333333329318027e-01,
+    -1.99999999998764832476e-01,
+    1.42857142725034663711e-01,
+    -1.11111104054623557880e-01,
+    9.09088713343650656196e-02,
+    -7.69187620504482999495e-02,
+    6.66107313738753120669e-02,
+    -5.83357013379057348645e-02,
+    4.97687799461593236017e-02,
+    -3.65315727442169155270e-02,
+    1.62858201153657823623e-02,
+)
+_PIO4_HI = 7.85398163397448278999e-01
+_PIO4_LO = 3.06161699786838301793e-17
+_PIO2_HI = 1.57079632679489655800e00
+_PIO2_LO = 6.12323399573676603587e-17
+_TAN_PI8 = 0.41421356237309503
+
+
+@njit(cache=True, inline="always", fastmath=_FM)
+def atan2_nonneg(y, x):
+    """atan2(y, x) ∈ [0, π/2] for y, x ≥ 0 (0 when both are 0); branch-free, a few ulp.
+
+    z = min/max ∈ [0, 1], reduced to |z'| ≤ tan(π/8) by atan z = π/4 + atan((z − 1)/(z + 1)),
+    fdlibm's polynomial, then π/2 − · when y > x.
+    """
+    swap = y > x
+    num = x if swap else y
+    den = y if swap else x
+    den = den if den > 0.0 else 1.0
+    z = num / den
+    big = z > _TAN_PI8
+    zr = (z - 1.0) / (z + 1.0) if big else z
+    z2 = zr * zr
+    w = z2 * z2
+    s1 = z2 * (_AT[0] + w * (_AT[2] + w * (_AT[4] + w * (_AT[6] + w * (_AT[8] + w * _AT[10])))))
+    s2 = w * (_AT[1] + w * (_AT[3] + w * (_AT[5] + w * (_AT[7] + w * _AT[9]))))
+    at = zr - zr * (s1 + s2)
+    res = _PIO4_HI + (at + _PIO4_LO) if big else at
+    return (_PIO2_HI - res) + _PIO2_LO if swap else res
+
+
+@njit(cache=True, fastmath=_FM)
+def atan2_nonneg_array(y, x, out):
+    """Vectorised loop of :func:`atan2_nonneg` over 1-d float64 arrays (tests)."""
+    prefer_wide_vectors()
+    for i in range(y.size):
+        out[i] = atan2_nonneg(y[i], x[i])

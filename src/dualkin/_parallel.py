@@ -59,7 +59,7 @@ def _ensure(nhelpers: int) -> list[queue.Queue]:
     with _lock:
         while len(_helpers) < nhelpers:
             jobs: queue.Queue = queue.Queue()
-            threading.Thread(target=_worker, args=(jobs,), daemon=True, name="dualkin-fk").start()
+            threading.Thread(target=_worker, args=(jobs,), daemon=True, name="dualkin-kernel").start()
             _helpers.append(jobs)
         return _helpers[:nhelpers]
 

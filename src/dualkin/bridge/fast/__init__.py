@@ -34,10 +34,10 @@ import time
 
 import numpy as np
 
+from ... import _parallel as _threads
+from ..._parallel import set_threads, threads
 from ..fk import KinematicsResult
 from ..fk import forward_kinematics as reference_forward_kinematics
-from . import _threads
-from ._threads import set_threads, threads
 from .pack import PackedModel, packed
 
 __all__ = [

@@ -31,7 +31,7 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from ._trig import _FM, SINCOS_LIMIT, prefer_wide_vectors, sincos
+from ..._jit import _FM, SINCOS_LIMIT, prefer_wide_vectors, sincos
 
 #: configurations per block (compile-time constant; a block's W of the largest example
 #: robot, 102 nodes × 14 rows × 64 × 8 B = 0.7 MB, stays in L2)
@@ -58,7 +58,7 @@ M_UNBOUNDED = 1
 M_MIMIC = 2
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, inline="always", fastmath=_FM)
 def _qmul(a0, a1, a2, a3, b0, b1, b2, b3):
     return (
         a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
@@ -68,7 +68,7 @@ def _qmul(a0, a1, a2, a3, b0, b1, b2, b3):
     )
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, inline="always", fastmath=_FM)
 def _dqmul(a, b):
     """Dual-quaternion product of 8-tuples [r; s] (Eq. 21): r_a r_b + ε(r_a s_b + s_a r_b)."""
     r = _qmul(a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3])
@@ -77,7 +77,7 @@ def _dqmul(a, b):
     return (r[0], r[1], r[2], r[3], d1[0] + d2[0], d1[1] + d2[1], d1[2] + d2[2], d1[3] + d2[3])
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, inline="always", fastmath=_FM)
 def _act_inv(a, w0, w1, w2, u0, u1, u2):
     """Δ(â)ᵀ (ω + εv) for a unit dual quaternion â = [r; s]: ``M.actInv`` on [ω; v]."""
     rw, rx, ry, rz = a[0], a[1], a[2], a[3]
@@ -107,7 +107,7 @@ def _act_inv(a, w0, w1, w2, u0, u1, u2):
     return o0, o1, o2, l0, l1, l2
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, inline="always", fastmath=_FM)
 def _half_from_unit(c, s):
     """(cos θ/2, sin θ/2) of θ = atan2(s, c) ∈ (−π, π] from a unit (c, s), without atan2.
 
@@ -559,10 +559,8 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw,
             lim = row_limit[j]
             if lim < np.inf:
                 row = QV[j * BLOCK : (j + 1) * BLOCK]
-                big = 0.0
                 for t in range(m):
-                    big = max(big, abs(row[t]))
-                bad |= big > lim
+                    bad |= 1 if abs(row[t]) > lim else 0
         if with_v:
             va = v[a : a + m]
             for j in range(nv):

@@ -1,0 +1,177 @@
+"""Fast batched Cayley-n conversions (numba, imported on first call; numpy fallback).
+
+* :func:`cayley_fast` ``(v, n)`` — the unit dual quaternion cay_{n/2}(**v**) of Cayley-n
+  coordinates (Eq. 46/50), any n ≥ 1; same algorithm and result as
+  :func:`dualkin.cayley.cayley`.
+* :func:`cayley_inverse_fast` ``(q, n)`` — the principal-branch coordinates
+  **v**₀ = tan(**α**/2n) **u** (Eq. 47, branch 0, which ``branch="auto"`` also picks for
+  every pose), any n ≥ 1; same result as :func:`dualkin.cayley.cayley_inverse`.
+
+Both take :class:`~dualkin.algebra.DualVector` / :class:`~dualkin.quaternion.DualQuaternion`
+of any batch shape, or raw arrays (``real``, ``dual``) via :func:`cayley_arrays` /
+:func:`cayley_inverse_arrays`, and return the same types. They run the kernels of
+:mod:`dualkin.cayley._fast_kernels` (blocks of 64 poses, vectorised sincos/atan2 from
+:mod:`dualkin._jit`, threads sharing the blocks) when numba is installed and the batch
+has at least :data:`MIN_BATCH` poses, else the reference functions. numba is never
+imported by ``import dualkin`` (tests/test_fast_conversions.py checks ``sys.modules``).
+
+Agreement with the reference (measured, tests/test_fast_conversions.py): ≤ 1e-15 absolute on
+unit dual quaternions and ≤ 1e-14 scale-relative on coordinates, for n = 1…8 and 10⁵ poses
+including pure translations, near-identity and near-half-turn rotations. Inputs are
+checked like the reference (unit dual quaternions, finite vectors) unless ``check=False``.
+
+Speed (``benchmarks/cayley_fast.py``, 10⁶ poses, n = 3): forward and inverse are measured
+against SciPy's ``Rotation.from_mrp``/``as_mrp`` on 10⁶ rotations in the same run.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+
+from ..algebra import DualVector
+from ..quaternion import DualQuaternion
+from .polynomials import check_order
+
+__all__ = [
+    "MIN_BATCH",
+    "cayley_arrays",
+    "cayley_fast",
+    "cayley_inverse_arrays",
+    "cayley_inverse_fast",
+]
+
+#: below this many poses the reference functions are used (kernel start-up dominates)
+MIN_BATCH = 256
+
+
+def _numba_ok() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("numba") is not None
+
+
+def _g_series(n: int) -> np.ndarray:
+    """Taylor coefficients in θ² of g(θ) = h'(θ)/sin θ, h = tan(θ/n)/sin θ (sympy-derived)."""
+    N = Fraction(n)
+    c = [
+        (N**2 + 2) / (3 * N**3),
+        (2 * N**4 + 5 * N**2 + 8) / (15 * N**5),
+        2 * (5 * N**6 + 14 * N**4 + 35 * N**2 + 51) / (315 * N**7),
+        (84 * N**8 + 250 * N**6 + 756 * N**4 + 1785 * N**2 + 2480) / (14175 * N**9),
+    ]
+    return np.array([float(x) for x in c])
+
+
+def _run_blocks(fn, args, n_items: int, threads: int | None):
+    """Run a block kernel ``fn(*args, bad, sync, wait)`` over n_items, sharing threads."""
+    from .. import _parallel
+
+    nb = (n_items + 63) // 64
+    bad = np.zeros(max(nb, 1), dtype=np.int8)
+    sync = np.zeros(2, dtype=np.int64)
+    nt = _parallel.threads() if threads is None else int(threads)
+    if nt > 1 and nb >= 8:
+        _parallel.run_shared(fn, args + (bad, sync, False), args + (bad, sync, True), nt)
+    else:
+        fn(*args, bad, sync, True)
+    return bad
+
+
+def cayley_arrays(real, dual, n: int, *, threads: int | None = None):
+    """cay_{n/2} of coordinates given as arrays ``real``, ``dual`` ``(*batch, 3)``.
+
+    Returns ``(r, s)`` arrays ``(*batch, 4)`` (w, x, y, z): the unit dual quaternion r + εs.
+    Raises ``ValueError`` where the reference would (a non-finite result: v too large).
+    """
+    n = check_order(n)
+    real = np.asarray(real, dtype=np.float64)
+    dual = np.asarray(dual, dtype=np.float64)
+    batch = np.broadcast_shapes(real.shape[:-1], dual.shape[:-1])
+    a = np.ascontiguousarray(np.broadcast_to(real, batch + (3,)).reshape(-1, 3))
+    a0 = np.ascontiguousarray(np.broadcast_to(dual, batch + (3,)).reshape(-1, 3))
+    N = a.shape[0]
+    if N < MIN_BATCH or not _numba_ok():
+        from .transforms import cayley
+
+        q = cayley(DualVector(a, a0), n)
+        return q.real.reshape(batch + (4,)), q.dual.reshape(batch + (4,))
+    from ._fast_kernels import cayley_forward
+
+    out_r = np.empty((N, 4))
+    out_d = np.empty((N, 4))
+    bad = _run_blocks(cayley_forward, (a, a0, n, out_r, out_d), N, threads)
+    if bad.any():
+        from .transforms import cayley
+
+        rows = np.flatnonzero(np.repeat(bad, 64)[:N])
+        q = cayley(DualVector(a[rows], a0[rows]), n)  # raises the reference's error
+        out_r[rows], out_d[rows] = q.real, q.dual
+    return out_r.reshape(batch + (4,)), out_d.reshape(batch + (4,))
+
+
+def cayley_fast(v: DualVector, n: int, *, threads: int | None = None) -> DualQuaternion:
+    """cay_{n/2}(**v**) (Eq. 46/50) for Cayley-n coordinates of any batch shape (see module)."""
+    if not isinstance(v, DualVector):
+        raise TypeError(f"cayley_fast: v must be a DualVector, got {type(v).__name__}")
+    r, s = cayley_arrays(v.real, v.dual, n, threads=threads)
+    return DualQuaternion._new(r, s)
+
+
+def cayley_inverse_arrays(real, dual, n: int, *, check: bool = True,
+                          threads: int | None = None):
+    """Principal-branch Cayley-n coordinates of unit dual quaternions given as arrays.
+
+    ``real``, ``dual`` ``(*batch, 4)`` (w, x, y, z); returns ``(v_real, v_dual)``
+    ``(*batch, 3)``. ``check`` verifies the inputs are unit (as the reference does).
+    """
+    n = check_order(n)
+    real = np.asarray(real, dtype=np.float64)
+    dual = np.asarray(dual, dtype=np.float64)
+    batch = np.broadcast_shapes(real.shape[:-1], dual.shape[:-1])
+    qr = np.ascontiguousarray(np.broadcast_to(real, batch + (4,)).reshape(-1, 4))
+    qd = np.ascontiguousarray(np.broadcast_to(dual, batch + (4,)).reshape(-1, 4))
+    N = qr.shape[0]
+    if check or N < MIN_BATCH or not _numba_ok():
+        q = DualQuaternion(qr, qd)
+        if check:
+            from ..quaternion import check_unit
+
+            check_unit(q, "q")
+        if N < MIN_BATCH or not _numba_ok():
+            from .transforms import cayley_inverse
+
+            v = cayley_inverse(q, n, 0)
+            return v.real.reshape(batch + (3,)), v.dual.reshape(batch + (3,))
+    from ._fast_kernels import cayley_inverse_principal
+
+    out_r = np.empty((N, 3))
+    out_d = np.empty((N, 3))
+    bad = _run_blocks(cayley_inverse_principal, (qr, qd, n, _g_series(n), out_r, out_d), N,
+                      threads)
+    if bad.any():
+        from .transforms import cayley_inverse
+
+        rows = np.flatnonzero(np.repeat(bad, 64)[:N])
+        v = cayley_inverse(DualQuaternion(qr[rows], qd[rows]), n, 0)  # raises like the reference
+        out_r[rows], out_d[rows] = v.real, v.dual
+    return out_r.reshape(batch + (3,)), out_d.reshape(batch + (3,))
+
+
+def cayley_inverse_fast(q: DualQuaternion, n: int, branch=0, *, check: bool = True,
+                        threads: int | None = None) -> DualVector:
+    """Cayley-n coordinates of poses (Eq. 47): the principal branch (``branch`` 0 or "auto").
+
+    Other branches are delegated to :func:`dualkin.cayley.cayley_inverse`.
+    """
+    if not isinstance(q, DualQuaternion):
+        raise TypeError(f"cayley_inverse_fast: q must be a DualQuaternion, got {type(q).__name__}")
+    if not (isinstance(branch, str) and branch == "auto") and not (
+        isinstance(branch, (int, np.integer)) and not isinstance(branch, bool) and branch == 0
+    ):
+        from .transforms import cayley_inverse
+
+        return cayley_inverse(q, n, branch)
+    vr, vd = cayley_inverse_arrays(q.real, q.dual, n, check=check, threads=threads)
+    return DualVector._new(vr, vd)
