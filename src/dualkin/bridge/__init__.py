@@ -1,8 +1,10 @@
-"""Layer 4: the Pinocchio bridge (the only package besides ``dualkin.robots`` that imports
-``pinocchio``): conversions of SE3/Motion/Force/XYZQUAT/actions to dual objects, and
-dual kinematics of any ``pin.Model``.
+"""Layer 4: the Pinocchio bridge (with ``dualkin.robots`` the only importer of
+``pinocchio``): conversions of SE3/Motion/Force/XYZQUAT/actions and of WORLD/LOCAL/
+LOCAL_WORLD_ALIGNED velocities to dual objects, Cayley-n coordinates of placements, and
+dual kinematics (FK, twist propagation, Jacobians) of any ``pin.Model``.
 """
 
+from .cayley import cayley_from_se3, se3_from_cayley
 from .conversions import (
     action_from_dual_tensor,
     dual_action_from_dual_tensor,
@@ -21,6 +23,15 @@ from .conversions import (
 from .fk import KinematicsResult, Placements, Twists, forward_kinematics
 from .jacobians import cayley_jacobian, frame_jacobian, joint_jacobian, joint_jacobians
 from .model import DualModel, JointKind, NonUnitConfigurationWarning
+from .twists import (
+    body_twist_from_motion,
+    motion_from_body_twist,
+    motion_from_spatial_twist,
+    motion_from_twist,
+    reference_frame,
+    spatial_twist_from_motion,
+    twist_from_motion,
+)
 
 __all__ = [
     "action_from_dual_tensor",
@@ -51,11 +62,13 @@ __all__ += [
     "frame_jacobian",
     "cayley_jacobian",
 ]
-
-# Optional parts written in their own modules; imported when present.
-try:  # noqa: SIM105
-    from .cayley import cayley_from_se3, se3_from_cayley  # noqa: F401
-
-    __all__ += ["cayley_from_se3", "se3_from_cayley"]
-except ImportError:  # pragma: no cover - during development only
-    pass
+__all__ += ["cayley_from_se3", "se3_from_cayley"]
+__all__ += [
+    "spatial_twist_from_motion",
+    "body_twist_from_motion",
+    "twist_from_motion",
+    "motion_from_spatial_twist",
+    "motion_from_body_twist",
+    "motion_from_twist",
+    "reference_frame",
+]
