@@ -666,6 +666,7 @@ def test_scene_branch_switches_of_a_spinning_joint():
     iq = model.joints[2].idx_q                                # c_x, (cos θ, sin θ)
     Q[:, iq], Q[:, iq + 1] = np.cos(th), np.sin(th)
     sc = viz.compute_scene(robot, Q, fps=6, cayley=3)
+    assert sc.animated and np.array_equal(sc.q, Q)               # the user's key frames
     kinds = [m.kind for m in sc.switches]
     assert "branch" in kinds and "crossing" in kinds
     assert sc.errors["cayley_vs_dual_fk"] < VIZ_CAYLEY_INTEGRATION
@@ -756,6 +757,31 @@ def test_draw_scene_nodes_and_transforms(static_scene, panda_robot):
     assert all(shown.overlay_visible(n) for n in shown.overlay_names)
 
 
+@pytest.mark.parametrize("name", ["planar", "spherical", "mimic"])
+def test_draw_scene_of_project_robots(name):
+    """The project's robots (URDF and MJCF, primitive shapes, a mimic model) on the fake:
+    every visual and collision geometry placed as Pinocchio places it."""
+    robot = load(name, mimic=name == "mimic")
+    sc = viz.compute_scene(robot, animate=True, n=4, fps=2)
+    fake = FakeVisualizer()
+    vw = viz.Viewer(viewer=fake)
+    viz.draw_scene(vw, sc)
+    model = robot.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, sc.q[0])
+    for gm, visual in ((robot.visual_model, vw.robots["robot"]),
+                       (robot.collision_model, vw.robots["ghost"])):
+        gdata = gm.createData()
+        pin.updateGeometryPlacements(model, data, gm, gdata)
+        assert len(visual.node_paths) == gm.ngeoms > 0
+        for k, path in enumerate(visual.node_paths):
+            assert path in fake.objects
+            M = fake.transforms[path] @ np.diag([*1 / visual.scales[k], 1])
+            assert np.allclose(M, gdata.oMg[k].homogeneous, atol=VIZ_EXACT), path
+    assert fake.animation is not None
+    assert sc.errors["cayley_vs_dual_fk"] < VIZ_CAYLEY_INTEGRATION
+
+
 def test_animation_export_equals_batched_dual_fk(animated_scene, tmp_path):
     from dualkin.bridge.model import DualModel
 
@@ -835,7 +861,7 @@ def test_robot_uses_dual_fk_and_ghost_pinocchio(panda_robot, monkeypatch):
 
 
 def test_view_offline_and_errors(panda_robot, tmp_path):
-    with viz.view(panda_robot, animate=True, n=5, html=tmp_path / "v.html") as vw:
+    with viz.view(panda_robot, animate=True, n=5, substeps=4, html=tmp_path / "v.html") as vw:
         assert vw.url is None and vw.server is None
         anim = viz.scene_animation(viz.read_scene_commands((tmp_path / "v.html").read_text()))
         assert all(len(a.frames) == 5 for a in anim.values())
@@ -859,7 +885,8 @@ def test_cli_view_in_process(tmp_path, capsys):
     from dualkin import cli
 
     html = tmp_path / "p.html"
-    code = cli.main(["view", "panda", "--animate", "--n", "4", "--html", str(html)])
+    code = cli.main(["view", "panda", "--animate", "--n", "4", "--substeps", "4", "--html",
+                     str(html)])
     out, err = capsys.readouterr()
     assert code == 0, err
     assert "dual FK vs Pinocchio" in out and "Cayley-3 integration" in out
@@ -868,22 +895,22 @@ def test_cli_view_in_process(tmp_path, capsys):
     assert all(len(a.frames) == 4 for a in anim.values())
     cases = [
         (["view", "nope", "--html", str(html)], "unknown robot name 'nope'"),
-        (["view", "panda", "--frame", "nope", "--html", str(html)], "no frame named 'nope'"),
+        (["view", "planar", "--frame", "nope", "--html", str(html)], "no frame named 'nope'"),
         (["view", "panda", "--html", str(tmp_path / "no" / "x.html")], "does not exist"),
         (["view", "panda", "--png", str(tmp_path / "x.png"), "--chromium", "/no/chromium"],
          "install the Debian package 'chromium'"),
-        (["view", "panda", "--q", "1", "2", "--html", str(html)], "needs 9 numbers"),
+        (["view", "planar", "--q", "1", "2", "--html", str(html)], "needs 6 numbers"),
         (["view", "panda", "--n", "1", "--html", str(html)], "--n must be"),
-        (["view", "panda", "--trajectory", str(tmp_path / "none.npy"), "--html", str(html)],
+        (["view", "planar", "--trajectory", str(tmp_path / "none.npy"), "--html", str(html)],
          "cannot read"),
     ]
     for argv, message in cases:
         assert cli.main(argv) == 2, argv
         out, err = capsys.readouterr()
         assert message in err, (argv, err)
-    np.save(tmp_path / "traj.npy", viz.sweep(load("panda", geometry=False).model, n=3))
-    assert cli.main(["view", "panda", "--trajectory", str(tmp_path / "traj.npy"), "--html",
-                     str(html)]) == 0
+    np.save(tmp_path / "traj.npy", viz.sweep(load("planar", geometry=False).model, n=3))
+    assert cli.main(["view", "planar", "--trajectory", str(tmp_path / "traj.npy"), "--substeps",
+                     "4", "--html", str(html)]) == 0
     assert "3 key frames" in capsys.readouterr().out
 
 

@@ -47,7 +47,8 @@ def test_view_writes_html_and_png_and_leaves_no_process(tmp_path):
     html, png = tmp_path / "panda.html", tmp_path / "panda.png"
     try:
         out = subprocess.run(
-            dualkin_command() + ["view", "panda", "--animate", "--n", "6", "--no-ghost",
+            dualkin_command() + ["view", "panda", "--animate", "--n", "6", "--substeps", "4",
+                                 "--no-ghost",
                                  "--html", str(html), "--png", str(png), "--width", "400",
                                  "--height", "300"],
             capture_output=True, text=True, timeout=180,

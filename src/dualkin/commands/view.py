@@ -51,8 +51,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frame", help="end-effector frame, name or index (default: the robot's)")
     p.add_argument("--cayley", type=int, default=3, metavar="N",
                    help="order n of the Cayley-n coordinates of the integration (default 3)")
-    p.add_argument("--substeps", type=int, default=8,
-                   help="RK4 steps per key-frame interval (default 8)")
+    p.add_argument("--substeps", type=int, default=None,
+                   help="RK4 steps per key-frame interval (default: automatic, at least 8,"
+                   " so that one step turns the end effector by at most 0.02 rad)")
     p.add_argument("--no-ghost", action="store_true", help="no Pinocchio ghost")
     p.add_argument("--html", metavar="FILE", help="write the self-contained HTML page")
     p.add_argument("--png", metavar="FILE", help="write a PNG snapshot (headless Chromium)")
@@ -198,7 +199,8 @@ def run(args) -> int:
         except ChromiumNotFoundError as exc:
             raise UsageError(f"--png needs headless Chromium: {exc}") from None
     for name, value, low in (("--n", args.n, 2), ("--cayley", args.cayley, 1),
-                             ("--substeps", args.substeps, 1), ("--width", args.width, 16),
+                             ("--substeps", 1 if args.substeps is None else args.substeps, 1),
+                             ("--width", args.width, 16),
                              ("--height", args.height, 16)):
         if value < low:
             raise UsageError(f"{name} must be an integer >= {low}, got {value}")

@@ -34,7 +34,7 @@ import numpy as np
 from .geometry import screw_from_twist
 from .trajectory import JointTrajectory, SmoothSweep, as_trajectory
 
-__all__ = ["DEFAULT_SWITCH_MARGIN", "DualScene", "JointAxis", "SwitchMarker", "compute_scene",
+__all__ = ["DEFAULT_SWITCH_MARGIN", "MAX_STEP_ANGLE", "DualScene", "auto_substeps", "JointAxis", "SwitchMarker", "compute_scene",
            "named_configuration", "resolve_robot"]
 
 #: the integrator's chart-switch threshold (radians; :func:`dualkin.kinematics.integrate`'s
@@ -240,7 +240,8 @@ def _joint_axes(model, res, oMi0: np.ndarray) -> list[JointAxis]:
 
 def compute_scene(robot, q=None, *, v=None, animate: bool = False, n: int = 60,
                   fps: float = 30.0, amplitude: float = 0.6, frame=None, cayley: int = 3,
-                  substeps: int = 8, switch_margin: float = DEFAULT_SWITCH_MARGIN,
+                  substeps: int | None = None,
+                  switch_margin: float = DEFAULT_SWITCH_MARGIN,
                   visual_model=None, collision_model=None,
                   ghost_geometry: str = "collision") -> DualScene:
     """The :class:`DualScene` of a robot (see the module docstring).
@@ -257,7 +258,9 @@ def compute_scene(robot, q=None, *, v=None, animate: bool = False, n: int = 60,
         n, fps, amplitude: key frames, frame rate and amplitude of the default sweep.
         frame: end-effector frame (name or index; default the robot's end effector).
         cayley: order n of the Cayley-n coordinates the end-effector twist is integrated in.
-        substeps: RK4 steps per key-frame interval.
+        substeps: RK4 steps per key-frame interval; default: at least 8, and enough that
+            one step turns the end effector by at most :data:`MAX_STEP_ANGLE` (its twist
+            at the key frames bounds the rate).
         switch_margin: the integrator's chart-switch threshold (radians, in (0, π)).
         ghost_geometry: ``"collision"`` (default, light meshes; falls back to visual when the
             robot has none) or ``"visual"``: the geometry the Pinocchio ghost is drawn with.
@@ -275,7 +278,7 @@ def compute_scene(robot, q=None, *, v=None, animate: bool = False, n: int = 60,
     gmodel = cmodel if ghost_geometry == "collision" and cmodel is not None else vmodel
     if int(cayley) != cayley or cayley < 1:
         raise ValueError(f"cayley (the order n) must be an integer >= 1, got {cayley!r}")
-    if int(substeps) != substeps or substeps < 1:
+    if substeps is not None and (int(substeps) != substeps or substeps < 1):
         raise ValueError(f"substeps must be an integer >= 1, got {substeps!r}")
     dm = DualModel(model, name)
     fid = _frame_index(dm, model, frame, default_ee)
@@ -323,8 +326,30 @@ def compute_scene(robot, q=None, *, v=None, animate: bool = False, n: int = 60,
         trajectory=traj)
     scene.errors["dual_fk_vs_pinocchio"] = float(np.max(np.abs(oMi - ghost)))
     if animated:
+        if substeps is None:
+            substeps = auto_substeps(scene)
         _integrate_cayley(scene, dm, fid, traj, int(cayley), int(substeps), switch_margin)
     return scene
+
+
+#: the automatic RK4 step turns the end effector by at most this (radians, or the equivalent
+#: translation over the robot's size): RK4's error then stays ~1e-8 of the pose
+MAX_STEP_ANGLE = 0.02
+
+
+def auto_substeps(scene: DualScene, minimum: int = 8, maximum: int = 400) -> int:
+    """RK4 steps per key-frame interval such that a step moves the end effector by at most
+    :data:`MAX_STEP_ANGLE`: rate = max |ω| + max |ṗ| / size over the key frames (ṗ = v + ω × p
+    the velocity of the end-effector origin, size = the largest distance of a joint from the
+    base, at least 0.1 m)."""
+    p = scene.ee_placements[:, :3, 3]
+    pdot = scene.ee_velocity + np.cross(scene.ee_omega, p)
+    base = scene.joint_placements[0, :, :3, 3]
+    size = max(0.1, float(np.max(np.linalg.norm(base - base[0], axis=1))))
+    rate = (float(np.max(np.linalg.norm(scene.ee_omega, axis=1)))
+            + float(np.max(np.linalg.norm(pdot, axis=1))) / size)
+    need = int(np.ceil(rate / (scene.fps * MAX_STEP_ANGLE)))
+    return int(np.clip(need, minimum, maximum))
 
 
 def _integrate_cayley(scene: DualScene, dm, fid: int, traj: JointTrajectory, n: int,

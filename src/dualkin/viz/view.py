@@ -264,7 +264,7 @@ def draw_scene(viewer: Viewer, scene: DualScene, *, ghost: bool = True, overlays
 
 
 def view(robot, q=None, *, v=None, animate: bool = False, n: int = 60, fps: float = 20.0,
-         amplitude: float = 0.6, frame=None, cayley: int = 3, substeps: int = 8,
+         amplitude: float = 0.6, frame=None, cayley: int = 3, substeps: int | None = None,
          switch_margin: float = DEFAULT_SWITCH_MARGIN, ghost: bool = True, overlays=None,
          html=None, png=None, live: bool = False, open: bool = False, width: int = 800,
          height: int = 600, camera=None, viewer: Viewer | None = None, visual_model=None,
