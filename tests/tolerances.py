@@ -54,8 +54,8 @@ VIZ_EXACT = 1e-12
 VIZ_ANIMATION = 1e-9
 #: mesh vertices, which meshcat packs as float32
 VIZ_FLOAT32 = 1e-5
-#: the end-effector pose integrated in Cayley-n coordinates (RK4, 8 steps per key frame at
-#: 20 fps; measured 1e-8 .. 1e-7) against dual FK at the key frames
+#: the end-effector pose integrated in Cayley-n coordinates (RK4, automatic steps of at most
+#: 0.02 rad; measured 2e-10 .. 5e-9) against dual FK / Pinocchio at the key frames
 VIZ_CAYLEY_INTEGRATION = 1e-6
 #: v(t) of a joint trajectory against a central difference (step 1e-5) of q(t)
 VIZ_TRAJECTORY_FD = 1e-7
