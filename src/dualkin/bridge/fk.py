@@ -195,6 +195,7 @@ class _Plan:
     """Per-model precomputation of the FK loop (cached on the DualModel)."""
 
     def __init__(self, dm: DualModel):
+        self.dm = dm
         kind = dm.nodes_kind
         self.angle_nodes = np.flatnonzero(
             (kind == JointKind.REVOLUTE) | (kind == JointKind.HELICAL)
@@ -207,6 +208,17 @@ class _Plan:
         self.angle_unbounded = np.flatnonzero(dm.nodes_unbounded[an])
         self.angle_scaled = bool(np.any(dm.nodes_mimic[an]))
         self.angle_scale = dm.nodes_scaling[an][:, None]
+        # rows of q read as a plain slice (a view, no gather) when they are consecutive and
+        # used as they are (no (cos, sin) pairs, no mimic scaling, which rewrite theta)
+        self.angle_slice = None
+        aq = self.angle_q
+        if (
+            aq.size
+            and not self.angle_unbounded.size
+            and not self.angle_scaled
+            and np.array_equal(aq, np.arange(aq[0], aq[0] + aq.size))
+        ):
+            self.angle_slice = slice(int(aq[0]), int(aq[0]) + int(aq.size))
         self.angle_offset = dm.nodes_offset[an][:, None]
         pn = self.prismatic_nodes
         self.prismatic_q = dm.nodes_idx_q[pn]
@@ -303,7 +315,7 @@ def _coefficients(dm: DualModel, plan: _Plan, qT: np.ndarray, n: int, with_veloc
     theta = None
     na = plan.angle_nodes.size
     if na:
-        theta = qT[plan.angle_q]
+        theta = qT[plan.angle_slice] if plan.angle_slice is not None else qT[plan.angle_q]
         if plan.angle_unbounded.size:
             rows = plan.angle_q[plan.angle_unbounded]
             theta[plan.angle_unbounded] = np.arctan2(qT[rows + 1], qT[rows])
@@ -502,6 +514,9 @@ def _run(dm, plan: _Plan, qT, vT, n, chunk):
     steps = plan.steps
     matmul = small_matmul
     multiply = np.multiply
+    if tw is None:
+        _run_placements(plan, buf, qT, n, chunk, ws)
+        return buf, tw
     for a in range(0, n, chunk):
         b = min(a + chunk, n)
         nb = b - a
@@ -544,6 +559,39 @@ def _run(dm, plan: _Plan, qT, vT, n, chunk):
                     local = small_matmul(L, c)
                     tout[...] = act_inverse_rows(local, tw[p, :, a:b]) + sq[i]
     return buf, tw
+
+
+def _run_placements(plan: _Plan, buf, qT, n, chunk, ws) -> None:
+    """The hot path of :func:`_run` without velocities: oMᵢ = W @ (c ⊗ oM_parent) per node.
+
+    Same arithmetic, fewer Python operations per node: one view of the chunk's columns
+    per chunk, the X workspace views made once per (k, chunk), and ``np.matmul`` called
+    directly when it stays under :data:`BLAS_SINGLE_THREAD_MNK`.
+    """
+    dm = plan.dm
+    steps = plan.steps
+    matmul = np.matmul
+    multiply = np.multiply
+    for a in range(0, n, chunk):
+        b = min(a + chunk, n)
+        nb = b - a
+        coefs, _, _ = _coefficients(dm, plan, qT[:, a:b], nb, with_velocity=False)
+        bc = buf[:, :, a:b]
+        views = {}
+        for i, p, k, W, L, _G, _iv, _kind in steps:
+            if p == 0:
+                small_matmul(L, coefs[i], out=bc[i])
+                continue
+            v = views.get(k)
+            if v is None:
+                X3 = ws[: 8 * k * nb].reshape(k, 8, nb)
+                v = views[k] = (X3, X3.reshape(8 * k, nb), 64 * k * nb <= BLAS_SINGLE_THREAD_MNK)
+            X3, X2, direct = v
+            multiply(coefs[i][:, None, :], bc[p], out=X3)
+            if direct:
+                matmul(W, X2, out=bc[i])
+            else:
+                small_matmul(W, X2, out=bc[i])
 
 
 class _LazyCoefficients:
