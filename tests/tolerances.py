@@ -78,3 +78,13 @@ VIZ_MAX_STRAY_HUE_PIXELS = 10
 VIZ_SAME_SCENE_FRACTION = 0.002
 #: the robot moving between the first and the last key frame
 VIZ_ANIMATION_FRACTION = 0.01
+
+# --- fast kernels (issue 7) ------------------------------------------------------------------
+#: compiled FK kernel against the numpy reference (scale-relative, issue 7 acceptance)
+KERNEL_REFERENCE = 1e-14
+#: the kernels' vectorised sincos against 80-bit sin/cos, in ulp (measured ≤ 1.5)
+FAST_SINCOS_ULP = 2.0
+#: the kernels' vectorised atan2 on the first quadrant, in ulp (measured ≤ 2.7)
+FAST_ATAN2_ULP = 3.0
+#: fast Cayley-n conversions against the reference (scale-relative)
+CAYLEY_FAST_REFERENCE = 1e-14
