@@ -345,7 +345,13 @@ def test_toggles_redraw_delete(viewer, fake):
     assert fake.properties[f"{OV}/ee"]["visible"] is True
     viewer.set_overlay_visible("screws", False)              # a group
     assert fake.properties[f"{OV}/screws"]["visible"] is False
-    assert viewer.overlay_visible("screws/j1")               # own flag untouched
+    assert f"{OV}/screws/j1" not in fake.properties or \
+        fake.properties[f"{OV}/screws/j1"]["visible"] is True  # own flag untouched
+    assert not viewer.overlay_visible("screws/j1")           # hidden through its group
+    assert not viewer.overlay_visible("screws")
+    assert viewer.toggle_overlay("screws") is True and viewer.overlay_visible("screws/j2")
+    assert viewer.overlay_names == ["screws/j1", "screws/j2", "ee"]
+    viewer.set_overlay_visible("screws", False)
     viewer.set_overlays_visible(False)
     assert fake.properties[OV]["visible"] is False
     with pytest.raises(KeyError):
@@ -705,7 +711,8 @@ def test_draw_scene_nodes_and_transforms(static_scene, panda_robot):
     frames = {f"joint_frames/{model.names[j]}" for j in range(1, model.njoints)}
     assert set(vw.overlay_names) == axes | frames | OVERLAY_NAMES_STATIC
     assert len(axes) == 9 and fake.animation is None
-    assert not any(vw.overlay_visible(f) for f in frames)            # drawn hidden
+    assert fake.properties[f"{viz.OVERLAY_ROOT}/joint_frames"]["visible"] is False  # group
+    assert not any(vw.overlay_visible(f) for f in frames)
     assert all(vw.overlay_visible(n) for n in axes | OVERLAY_NAMES_STATIC)
     # robot meshes at the dual-FK placements == Pinocchio's geometry placements
     data, gdata = model.createData(), panda_robot.visual_model.createData()
@@ -737,7 +744,6 @@ def test_draw_scene_nodes_and_transforms(static_scene, panda_robot):
     for j in range(1, model.njoints):                     # joint frames: triads at oMi
         node = f"{viz.OVERLAY_ROOT}/joint_frames/{model.names[j]}"
         assert np.allclose(fake.transforms[node], data.oMi[j].homogeneous, atol=VIZ_EXACT)
-        assert fake.properties[node]["visible"] is False
     # the end-effector triad == Pinocchio's oMf; the displacement and twist lines
     fid = sc.ee_frame
     assert np.allclose(fake.transforms[paths["ee"]], data.oMf[fid].homogeneous, atol=VIZ_EXACT)
@@ -754,7 +760,7 @@ def test_draw_scene_nodes_and_transforms(static_scene, panda_robot):
         viz.draw_scene(vw, sc, overlays=["nope"])
     shown = viz.Viewer(viewer=FakeVisualizer())
     viz.draw_scene(shown, sc, overlays=["joint_frames"])          # named: shown
-    assert all(shown.overlay_visible(n) for n in shown.overlay_names)
+    assert "visible" not in shown.vis.properties.get(f"{viz.OVERLAY_ROOT}/joint_frames", {})
 
 
 @pytest.mark.parametrize("name", ["planar", "spherical", "mimic"])

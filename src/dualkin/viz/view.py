@@ -215,13 +215,15 @@ def draw_scene(viewer: Viewer, scene: DualScene, *, ghost: bool = True, overlays
             if scene.animated:
                 tracks[paths[name]] = oMi[:, ax.joint]
     if "joint_frames" in wanted:
-        # every joint's frame, the unit dual quaternion of dual FK as a triad (hidden)
-        visible = "joint_frames" not in HIDDEN_OVERLAYS or overlays is not None
+        # every joint's frame, the unit dual quaternion of dual FK as a triad; by default the
+        # group is hidden (one toggle shows them all)
         for j in range(1, scene.model.njoints):
             name = f"joint_frames/{_UNSAFE.sub('_', str(scene.model.names[j]))}"
-            paths[name] = viewer.draw_triad(name, oMi[0, j], 0.08 * s, visible=visible)
+            paths[name] = viewer.draw_triad(name, oMi[0, j], 0.08 * s)
             if scene.animated:
                 tracks[paths[name]] = oMi[:, j]
+        if "joint_frames" in HIDDEN_OVERLAYS and overlays is None and scene.model.njoints > 1:
+            viewer.set_overlay_visible("joint_frames", False)
     if "displacement_axis" in wanted:
         ds = scene.displacement_screw(0)
         if ds is not None:

@@ -92,6 +92,7 @@ class Viewer:
         self._socket = None
         self._closed = False
         self._overlays: dict[str, bool] = {}
+        self._groups: dict[str, bool] = {}           # visibility set on a group prefix
         self.robots: dict[str, object] = {}
         #: the :class:`~dualkin.viz.dualscene.DualScene` drawn by :func:`dualkin.viz.view`
         self.scene = None
@@ -245,8 +246,7 @@ class Viewer:
         node = self.vis[path]
         # a redraw replaces the overlay (and whatever was below its path)
         node.delete()
-        for other in [n for n in self._overlays if n == name or n.startswith(name + "/")]:
-            del self._overlays[other]
+        self._forget(name)
         return node
 
     def _finish_overlay(self, name: str, node, visible: bool) -> str:
@@ -356,32 +356,45 @@ class Viewer:
         self.vis[path].set_property("visible", bool(visible))
         if name in self._overlays:
             self._overlays[name] = bool(visible)
+        else:
+            self._groups[name] = bool(visible)
+
+    def _own_flag(self, name: str) -> bool:
+        return self._overlays.get(name, self._groups.get(name, True))
 
     def toggle_overlay(self, name: str) -> bool:
-        """Flip an overlay's visibility; returns the new state."""
+        """Flip an overlay's (or a group's) own visibility; returns the new state."""
         self._check_overlay(name)
-        state = not self._overlays.get(name, True)
+        state = not self._own_flag(name)
         self.set_overlay_visible(name, state)
-        self._overlays[name] = state
         return state
 
     def overlay_visible(self, name: str) -> bool:
+        """Whether an overlay (or group) is shown: its own flag and every enclosing group's
+        (meshcat hides a node whose parent is hidden)."""
         self._check_overlay(name)
-        return self._overlays.get(name, True)
+        parts = name.split("/")
+        prefixes = ["/".join(parts[:k]) for k in range(1, len(parts))]
+        return self._own_flag(name) and all(self._groups.get(p, True) for p in prefixes)
 
     def set_overlays_visible(self, visible: bool) -> None:
         """Show or hide every overlay at once (the ``/dualkin/overlays`` group)."""
         self.vis[OVERLAY_ROOT].set_property("visible", bool(visible))
 
+    def _forget(self, name: str) -> None:
+        for table in (self._overlays, self._groups):
+            for other in [n for n in table if n == name or n.startswith(name + "/")]:
+                del table[other]
+
     def delete_overlay(self, name: str) -> None:
         path = self._check_overlay(name)
         self.vis[path].delete()
-        for other in [n for n in self._overlays if n == name or n.startswith(name + "/")]:
-            del self._overlays[other]
+        self._forget(name)
 
     def clear_overlays(self) -> None:
         self.vis[OVERLAY_ROOT].delete()
         self._overlays.clear()
+        self._groups.clear()
 
     # -- animation ------------------------------------------------------------------------
     def animate(self, robot, joint_placements, *, fps: float = 30.0, ghost=None,
