@@ -100,7 +100,7 @@ def prefer_wide_vectors(typingctx):
     return sig, codegen
 
 
-@njit(cache=True, inline="always", fastmath=_FM)
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def sincos(x):
     """(sin x, cos x) of a float64, ≤ 1 ulp for |x| ≤ SINCOS_LIMIT; branch-free."""
     fn = np.rint(x * _INVPIO2)
@@ -123,7 +123,7 @@ def sincos(x):
     return sn, cs
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model="numpy")
 def sincos_array(x, s, c):
     """Vectorised loop: s[i], c[i] = sincos(x[i]) for 1-d float64 arrays (tests, benchmarks)."""
     prefer_wide_vectors()
@@ -154,7 +154,7 @@ _PIO2_LO = 6.12323399573676603587e-17
 _TAN_PI8 = 0.41421356237309503
 
 
-@njit(cache=True, inline="always", fastmath=_FM)
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def atan2_nonneg(y, x):
     """atan2(y, x) ∈ [0, π/2] for y, x ≥ 0 (0 when both are 0); branch-free, a few ulp.
 
@@ -177,7 +177,7 @@ def atan2_nonneg(y, x):
     return (_PIO2_HI - res) + _PIO2_LO if swap else res
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model="numpy")
 def atan2_nonneg_array(y, x, out):
     """Vectorised loop of :func:`atan2_nonneg` over 1-d float64 arrays (tests)."""
     prefer_wide_vectors()

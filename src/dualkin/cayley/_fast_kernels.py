@@ -31,7 +31,7 @@ def _atomic_add(typingctx, arr, idx, val):
     return sig, codegen
 
 
-@njit(cache=True, nogil=True, fastmath=_FM)
+@njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
 def cayley_forward(a, a0, n, out_r, out_d, bad, sync, wait):
     """cay_{n/2}(a + εa0) for ``a``, ``a0`` ``(N, 3)`` into ``out_r``/``out_d`` ``(N, 4)``.
 
@@ -182,38 +182,68 @@ def cayley_forward(a, a0, n, out_r, out_d, bad, sync, wait):
             pass
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _load_soa(xr, xd, s0, m, S):
-    """S[j·B + t] = xr[s0 + t, j], then xd's columns (rows k..2k−1)."""
-    k = xr.shape[1]
+    """S[j·B + t] = xr[s0 + t, j], then xd's columns (rows k … 2k − 1); k = 3 or 4.
+
+    One pass over t with the components unrolled (LLVM vectorises it with interleaved
+    loads; a loop over j outside would make every row a strided gather, 2× slower).
+    """
     ar = xr[s0 : s0 + m]
     ad = xd[s0 : s0 + m]
-    for j in range(k):
-        row = S[j * B : (j + 1) * B]
+    if xr.shape[1] == 4:
         for t in range(m):
-            row[t] = ar[t, j]
-    for j in range(k):
-        row = S[(k + j) * B : (k + j + 1) * B]
+            S[t] = ar[t, 0]
+            S[B + t] = ar[t, 1]
+            S[2 * B + t] = ar[t, 2]
+            S[3 * B + t] = ar[t, 3]
         for t in range(m):
-            row[t] = ad[t, j]
+            S[4 * B + t] = ad[t, 0]
+            S[5 * B + t] = ad[t, 1]
+            S[6 * B + t] = ad[t, 2]
+            S[7 * B + t] = ad[t, 3]
+    else:
+        for t in range(m):
+            S[t] = ar[t, 0]
+            S[B + t] = ar[t, 1]
+            S[2 * B + t] = ar[t, 2]
+        for t in range(m):
+            S[3 * B + t] = ad[t, 0]
+            S[4 * B + t] = ad[t, 1]
+            S[5 * B + t] = ad[t, 2]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _store_aos(O, yr, yd, s0, m):
-    """yr[s0 + t, j] = O[j·B + t] (j < k), yd[s0 + t, j] = O[(k + j)·B + t]."""
-    k = yr.shape[1]
+    """yr[s0 + t, j] = O[j·B + t] (j < k), yd[s0 + t, j] = O[(k + j)·B + t]; k = 3 or 4."""
     br = yr[s0 : s0 + m]
     bd = yd[s0 : s0 + m]
-    for t in range(m):
-        for j in range(k):
-            br[t, j] = O[j * B + t]
-            bd[t, j] = O[(k + j) * B + t]
+    if yr.shape[1] == 4:
+        for t in range(m):
+            br[t, 0] = O[t]
+            br[t, 1] = O[B + t]
+            br[t, 2] = O[2 * B + t]
+            br[t, 3] = O[3 * B + t]
+        for t in range(m):
+            bd[t, 0] = O[4 * B + t]
+            bd[t, 1] = O[5 * B + t]
+            bd[t, 2] = O[6 * B + t]
+            bd[t, 3] = O[7 * B + t]
+    else:
+        for t in range(m):
+            br[t, 0] = O[t]
+            br[t, 1] = O[B + t]
+            br[t, 2] = O[2 * B + t]
+        for t in range(m):
+            bd[t, 0] = O[3 * B + t]
+            bd[t, 1] = O[4 * B + t]
+            bd[t, 2] = O[5 * B + t]
 
 
 _SMALL = 0.01  # below this half-angle the dual coefficient g uses its series
 
 
-@njit(cache=True, nogil=True, fastmath=_FM)
+@njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
 def cayley_inverse_principal(qr, qd, n, g_series, out_r, out_d, bad, sync, wait):
     """Principal-branch Cayley-n coordinates of unit dual quaternions ``(N, 4)`` + ε``(N, 4)``.
 

@@ -58,7 +58,7 @@ M_UNBOUNDED = 1
 M_MIMIC = 2
 
 
-@njit(cache=True, inline="always", fastmath=_FM)
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _qmul(a0, a1, a2, a3, b0, b1, b2, b3):
     return (
         a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
@@ -68,7 +68,7 @@ def _qmul(a0, a1, a2, a3, b0, b1, b2, b3):
     )
 
 
-@njit(cache=True, inline="always", fastmath=_FM)
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _dqmul(a, b):
     """Dual-quaternion product of 8-tuples [r; s] (Eq. 21): r_a r_b + ε(r_a s_b + s_a r_b)."""
     r = _qmul(a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3])
@@ -77,7 +77,7 @@ def _dqmul(a, b):
     return (r[0], r[1], r[2], r[3], d1[0] + d2[0], d1[1] + d2[1], d1[2] + d2[2], d1[3] + d2[3])
 
 
-@njit(cache=True, inline="always", fastmath=_FM)
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _act_inv(a, w0, w1, w2, u0, u1, u2):
     """Δ(â)ᵀ (ω + εv) for a unit dual quaternion â = [r; s]: ``M.actInv`` on [ω; v]."""
     rw, rx, ry, rz = a[0], a[1], a[2], a[3]
@@ -107,7 +107,7 @@ def _act_inv(a, w0, w1, w2, u0, u1, u2):
     return o0, o1, o2, l0, l1, l2
 
 
-@njit(cache=True, inline="always", fastmath=_FM)
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _half_from_unit(c, s):
     """(cos θ/2, sin θ/2) of θ = atan2(s, c) ∈ (−π, π] from a unit (c, s), without atan2.
 
@@ -122,7 +122,7 @@ def _half_from_unit(c, s):
     return ch, sh
 
 
-@njit(cache=True, inline="always", fastmath=_FM)
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _tuple8(a, k):
     return (a[k, 0], a[k, 1], a[k, 2], a[k, 3], a[k, 4], a[k, 5], a[k, 6], a[k, 7])
 
@@ -139,7 +139,7 @@ def _tuple8(a, k):
 #   two (real part, dual part).
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model="numpy")
 def _coef_one_dof(QV, CS, iq, kind, mode, scale, offset, m):
     """Rows c₀, c₁ of CS with A = c₀ P + c₁ (P ⊗ E₁): (cos θ/2, sin θ/2) or (1, x)."""
     prefer_wide_vectors()
@@ -172,7 +172,7 @@ def _coef_one_dof(QV, CS, iq, kind, mode, scale, offset, m):
             C1[t] = sh
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model="numpy")
 def _place_one_dof(W, CS, i, p, Pt, E, m):
     """oMᵢ = oM_p ⊗ (c₀ P + c₁ P⊗E₁)."""
     prefer_wide_vectors()
@@ -199,7 +199,7 @@ def _place_one_dof(W, CS, i, p, Pt, E, m):
         Wi[7 * BLOCK + t] = O[7]
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model="numpy")
 def _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m):
     """vᵢ = Δ(A)ᵀ v_p + screw · q̇ with A = c₀ P + c₁ P⊗E₁."""
     prefer_wide_vectors()
@@ -225,7 +225,7 @@ def _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m):
         Wi[5 * BLOCK + t] = T[5] + w[5] * vq
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model="numpy")
 def _place_generic(W, AS, i, p, m):
     """oMᵢ = oM_p ⊗ A with A in rows 0–7 of AS (real part, then dual part: two loops)."""
     prefer_wide_vectors()
@@ -249,7 +249,7 @@ def _place_generic(W, AS, i, p, m):
         Wi[7 * BLOCK + t] = d1[3] + d2[3]
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model="numpy")
 def _twist_generic(W, AS, i, p, m):
     """vᵢ = Δ(A)ᵀ v_p + S q̇ with A in rows 0–7 and S q̇ in rows 8–13 of AS."""
     prefer_wide_vectors()
@@ -276,7 +276,7 @@ def _twist_generic(W, AS, i, p, m):
         Wi[5 * BLOCK + t] += S[5 * BLOCK + t]
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model="numpy")
 def _local_generic(QV, AS, i, kind, mode, iq, ivr, Pt, scale, offset, pitch, vecs, screw, m,
                    with_v):
     """Rows 0–7 of AS: the local transform A = P ⊗ M_j(q) of a multi-dof (or fixed) node;
@@ -420,7 +420,7 @@ def _local_generic(QV, AS, i, kind, mode, iq, ivr, Pt, scale, offset, pitch, vec
         AS[13 * BLOCK + t] = s5
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model="numpy")
 def _node(W, QV, AS, i, p, kind, mode, iq, ivr, P, L1, scale, offset, pitch, vecs, screw, m,
           with_v):
     """Fill node i of the block (its m configurations) from its parent p."""
@@ -441,7 +441,7 @@ def _node(W, QV, AS, i, p, kind, mode, iq, ivr, P, L1, scale, offset, pitch, vec
         _twist_generic(W, AS, i, p, m)
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model="numpy")
 def _frame(W, FW, f, node, F, m, with_v):
     """oM_f = oM_node ⊗ F and the frame's LOCAL twist Δ(F)ᵀ v_node."""
     prefer_wide_vectors()
@@ -474,7 +474,7 @@ def _frame(W, FW, f, node, F, m, with_v):
             Vf[5 * BLOCK + t] = T[5]
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model="numpy")
 def _copy_out(Wb, out, a, m, rows, first):
     """out[k, r, a:a+m] = block rows ``first + r`` of every object k (node or frame)."""
     prefer_wide_vectors()
@@ -505,7 +505,7 @@ I_KIND, I_PARENT, I_MODE, I_IQ, I_IVR = 0, 1, 2, 3, 4
 R_P, R_L1, R_SCALE, R_OFFSET, R_PITCH, R_VECS, R_SCREW = 0, 8, 16, 17, 18, 19, 28
 
 
-@njit(cache=True, nogil=True, fastmath=_FM)
+@njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
 def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw, out_f,
               out_ft, flags, sync):
     """Batched FK of the packed model over q ``(n, nq)`` (and v ``(n, nv)``), block by block.

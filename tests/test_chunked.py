@@ -1,0 +1,114 @@
+"""Chunked batched FK (dualkin.bridge.chunked): same numbers as one batch, bounded buffers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from tolerances import KERNEL_REFERENCE
+
+pytest.importorskip("pinocchio")
+
+from dualkin.bridge.chunked import default_chunk_size, forward_kinematics_chunked  # noqa: E402
+from dualkin.bridge.fk import forward_kinematics as reference  # noqa: E402
+from dualkin.bridge.model import DualModel  # noqa: E402
+from dualkin.robots import load, random_configurations, random_velocities  # noqa: E402
+
+BACKENDS = ["numpy"] + (["numba"] if __import__("importlib").util.find_spec("numba") else [])
+
+
+@pytest.fixture(scope="module")
+def panda():
+    model = load("panda", geometry=False).model
+    dm = DualModel(model, "panda")
+    if "numba" in BACKENDS:
+        from dualkin.bridge.fast import warm_up
+
+        warm_up()
+    return model, dm
+
+
+def _ref_arrays(dm, Q, V):
+    r = reference(dm, Q, V)
+    return (
+        np.moveaxis(r._node_dq[dm.joint_node], -1, 0),
+        np.moveaxis(r._node_twist[dm.joint_node], -1, 0),
+        np.moveaxis(r._frame_rows(), -1, 0),
+        np.moveaxis(r._frame_twist_ref_rows("local"), -1, 0),
+    )
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("chunk", [1, 77, 1000, 5000])
+def test_chunks_reproduce_one_batch(panda, backend, chunk):
+    model, dm = panda
+    Q = random_configurations(model, 1000, rng=1)
+    V = random_velocities(model, 1000, rng=2)
+    J, T, F, FT = _ref_arrays(dm, Q, V)
+    res = forward_kinematics_chunked(dm, Q, V, frames="all", chunk_size=chunk, backend=backend)
+    assert res.chunks == -(-1000 // chunk)
+    for got, ref in ((res.joint_placements, J), (res.joint_twists, T),
+                     (res.frame_placements, F), (res.frame_twists, FT)):
+        assert got.shape == ref.shape
+        assert np.max(np.abs(got - ref)) <= KERNEL_REFERENCE * max(1.0, np.abs(ref).max())
+
+
+def test_sampler_memmap_output_reduce_and_progress(panda, tmp_path):
+    model, dm = panda
+    n = 3000
+
+    def sampler(a, b):
+        return random_configurations(model, b - a, rng=np.random.default_rng((5, a)))
+
+    ee = dm.njoints - 1
+    mm = np.lib.format.open_memmap(tmp_path / "ee.npy", mode="w+", shape=(n, 1, 8))
+    seen = []
+    boxes = []
+    res = forward_kinematics_chunked(
+        dm, sampler, n=n, joints=ee, chunk_size=700, out={"joint_placements": mm},
+        progress=lambda done, total: seen.append((done, total)),
+        reduce=lambda r, a, b: boxes.append(r.placements.translation()[:, ee].max(0)) or (a, b),
+    )
+    assert res.joint_placements is mm and res.joint_twists is None
+    assert seen[-1] == (n, n) and len(seen) == res.chunks == 5
+    assert res.reduced[0] == (0, 700) and res.reduced[-1] == (2800, 3000)
+    # the same configurations in one batch (sampled with the same per-chunk seeds)
+    Q = np.concatenate([sampler(a, min(a + 700, n)) for a in range(0, n, 700)])
+    ref = reference(dm, Q).placements[:, ee]
+    got = np.load(tmp_path / "ee.npy")[:, 0]
+    assert np.max(np.abs(got[:, :4] - ref.real)) <= KERNEL_REFERENCE
+    assert np.max(np.abs(got[:, 4:] - ref.dual)) <= KERNEL_REFERENCE
+    assert np.allclose(np.max(boxes, axis=0), ref.translation().max(0), atol=1e-15, rtol=0)
+
+
+def test_progress_bar_with_tqdm(panda, capsys):
+    pytest.importorskip("tqdm")
+    model, dm = panda
+    Q = random_configurations(model, 500, rng=0)
+    res = forward_kinematics_chunked(dm, Q, chunk_size=100, progress=True)
+    assert res.chunks == 5
+    capsys.readouterr()  # the bar goes to stderr and is cleared (leave=False)
+
+
+def test_default_chunk_size_bounds_buffers(panda):
+    model, dm = panda
+    c = default_chunk_size(dm, with_v=True, frames=True)
+    per = 8 * (dm.n_nodes * 14 + dm.nframes * 14 + dm.nq + dm.nv)
+    assert c % 4096 == 0 and 4096 <= c and c * per <= 64 * 2**20
+    big = DualModel(load("tiago_dual", geometry=False).model, "tiago")
+    cb = default_chunk_size(big, with_v=True, frames=True)
+    assert cb == 4096  # the floor: 102 nodes, 260 frames
+
+
+def test_bad_inputs(panda):
+    model, dm = panda
+    Q = random_configurations(model, 10, rng=0)
+    with pytest.raises(ValueError, match="n="):
+        forward_kinematics_chunked(dm, lambda a, b: Q[a:b])
+    with pytest.raises(ValueError, match=r"\(N, 9\)"):
+        forward_kinematics_chunked(dm, Q[:, :4])
+    with pytest.raises(ValueError, match="chunk_size"):
+        forward_kinematics_chunked(dm, Q, chunk_size=0)
+    with pytest.raises(ValueError, match="out"):
+        forward_kinematics_chunked(dm, Q, out={"joint_placements": np.empty((3, 1, 8))})
+    with pytest.raises(KeyError):
+        forward_kinematics_chunked(dm, Q, joints="no_such_joint")

@@ -1,0 +1,64 @@
+"""The batched FK block-wise on Dask arrays, on a dask.distributed LocalCluster."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from tolerances import KERNEL_REFERENCE
+
+pytest.importorskip("pinocchio")
+da = pytest.importorskip("dask.array")
+distributed = pytest.importorskip("dask.distributed")
+
+from dualkin.bridge.distributed import forward_kinematics_dask  # noqa: E402
+from dualkin.bridge.fk import forward_kinematics as reference  # noqa: E402
+from dualkin.bridge.model import DualModel  # noqa: E402
+from dualkin.robots import load, random_configurations, random_velocities  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+    ) as c, distributed.Client(c) as client:
+        yield client
+
+
+def test_map_blocks_on_local_cluster_matches_reference(cluster):
+    model = load("ur5", geometry=False).model
+    dm = DualModel(model, "ur5")
+    Q = random_configurations(model, 2500, rng=0)
+    V = random_velocities(model, 2500, rng=1)
+    dq = da.from_array(Q, chunks=(600, -1))
+    dv = da.from_array(V, chunks=(600, -1))
+    lazy = forward_kinematics_dask(dm, dq, dv, frames=[dm.nframes - 1])
+    assert lazy.joint_placements.shape == (2500, dm.njoints, 8)
+    assert lazy.joint_placements.numblocks[0] == 5
+    out = lazy.compute()  # on the cluster (the Client is the default scheduler)
+    r = reference(dm, Q, V)
+    refs = {
+        "joint_placements": np.moveaxis(r._node_dq[dm.joint_node], -1, 0),
+        "joint_twists": np.moveaxis(r._node_twist[dm.joint_node], -1, 0),
+        "frame_placements": np.moveaxis(r._frame_rows()[[dm.nframes - 1]], -1, 0),
+        "frame_twists": np.moveaxis(r._frame_twist_ref_rows("local")[[dm.nframes - 1]], -1, 0),
+    }
+    for key, ref in refs.items():
+        assert out[key].shape == ref.shape
+        assert np.max(np.abs(out[key] - ref)) <= KERNEL_REFERENCE * max(1.0, np.abs(ref).max())
+    # one dask array alone, through the cluster's futures
+    fut = cluster.compute(lazy.joint_placements[:, -1])
+    assert np.array_equal(fut.result(), out["joint_placements"][:, -1])
+
+
+def test_numpy_input_and_errors(cluster):
+    model = load("panda", geometry=False).model
+    dm = DualModel(model, "panda")
+    Q = random_configurations(model, 300, rng=3)
+    lazy = forward_kinematics_dask(dm, Q, joints=[dm.njoints - 1], backend="numpy")
+    got = lazy.joint_placements.compute()[:, 0]
+    ref = reference(dm, Q).placements[:, -1]
+    assert np.max(np.abs(got[:, :4] - ref.real)) <= KERNEL_REFERENCE
+    with pytest.raises(ValueError, match="shape"):
+        forward_kinematics_dask(dm, da.zeros((10, 3)))
+    with pytest.raises(ValueError, match="nothing"):
+        forward_kinematics_dask(dm, Q, joints=None)

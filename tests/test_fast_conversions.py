@@ -1,0 +1,116 @@
+"""Fast batched Cayley-n conversions (dualkin.cayley.fast) against the reference and the math."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from tolerances import CAYLEY_FAST_REFERENCE, EXACT
+
+pytest.importorskip("numba")
+
+from dualkin.algebra import DualVector  # noqa: E402
+from dualkin.cayley import cayley, cayley_inverse  # noqa: E402
+from dualkin.cayley.fast import (  # noqa: E402
+    MIN_BATCH,
+    cayley_arrays,
+    cayley_fast,
+    cayley_inverse_arrays,
+    cayley_inverse_fast,
+)
+from dualkin.quaternion import DualQuaternion  # noqa: E402
+
+N = 20_000
+
+
+def _poses(n, seed=0):
+    rng = np.random.default_rng(seed)
+    r = rng.normal(size=(n, 4))
+    r[:200] = [1.0, 0.0, 0.0, 0.0]  # pure translations
+    r[200:400, 1:] *= 1e-9  # near identity
+    r[400:600, 0] = 1e-7  # near half-turns
+    r[600:800, 0] *= -1.0  # negative scalar part (the sign rule)
+    r /= np.linalg.norm(r, axis=1, keepdims=True)
+    p = rng.normal(size=(n, 3))
+    p[800:1000] = 0.0  # pure rotations
+    return DualQuaternion.from_rotation_translation(r, p)
+
+
+def _rel(a, b):
+    scale = np.maximum(1.0, np.maximum(np.abs(b.real).max(-1), np.abs(b.dual).max(-1)))
+    d = np.maximum(np.abs(a.real - b.real).max(-1), np.abs(a.dual - b.dual).max(-1))
+    return float(np.max(d / scale))
+
+
+@pytest.fixture(scope="module")
+def poses():
+    return _poses(N)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 6, 8])
+def test_inverse_matches_reference(poses, n):
+    q = poses if n > 1 else poses[np.abs(poses.real[:, 0]) > 1e-3]  # n = 1: no half-turns
+    assert _rel(cayley_inverse_fast(q, n), cayley_inverse(q, n, 0)) <= CAYLEY_FAST_REFERENCE
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 6, 8])
+def test_forward_matches_reference(poses, n):
+    q = poses if n > 1 else poses[np.abs(poses.real[:, 0]) > 1e-3]
+    v = cayley_inverse(q, n, 0)
+    got = cayley_fast(v, n)
+    ref = cayley(v, n)
+    # scale-relative to the input: near a chart's pole (n = 1, |v| ~ 10³) the dual part of
+    # the pose is a difference of terms of size |v⁰|, both codes round there alike
+    scale = np.maximum(1.0, np.maximum(np.abs(v.real).max(-1), np.abs(v.dual).max(-1)))
+    err = np.maximum(np.abs(got.real - ref.real).max(-1), np.abs(got.dual - ref.dual).max(-1))
+    assert np.max(err / scale) <= CAYLEY_FAST_REFERENCE
+
+
+@pytest.mark.parametrize("n", [2, 3, 7])
+def test_round_trip_and_closed_form(poses, n):
+    """cay(cay⁻¹(q)) = ±q, and v = tan(α/2n) u on the rotation part (independent of the code)."""
+    v = cayley_inverse_fast(poses, n)
+    back = cayley_fast(v, n)
+    sign = np.sign(np.sum(back.real * poses.real, axis=-1))[:, None]
+    assert np.max(np.abs(back.real - sign * poses.real)) <= 10 * EXACT
+    assert np.max(np.abs(back.dual - sign * poses.dual)) <= 10 * EXACT * np.abs(poses.dual).max()
+    r = poses.real * np.where(poses.real[:, :1] < 0, -1.0, 1.0)
+    half = np.arctan2(np.linalg.norm(r[:, 1:], axis=1), r[:, 0])  # α/2
+    norm_v = np.linalg.norm(v.real, axis=1)
+    assert np.allclose(norm_v, np.tan(half / n), rtol=1e-13, atol=1e-15)
+
+
+def test_batch_shapes_small_batches_and_errors():
+    q = _poses(2 * MIN_BATCH, seed=4)
+    shaped = DualQuaternion._new(q.real.reshape(2, MIN_BATCH, 4), q.dual.reshape(2, MIN_BATCH, 4))
+    v = cayley_inverse_fast(shaped, 3)
+    assert v.batch_shape == (2, MIN_BATCH)
+    assert _rel(v, cayley_inverse(shaped, 3, 0)) <= CAYLEY_FAST_REFERENCE
+    small = cayley_inverse_fast(q[:5], 3)  # below MIN_BATCH: the reference itself
+    assert _rel(small, cayley_inverse(q[:5], 3, 0)) == 0.0
+    assert _rel(cayley_inverse_fast(q, 3, branch=1), cayley_inverse(q, 3, 1)) == 0.0  # delegated
+    bad = DualQuaternion._new(q.real * 1.01, q.dual)
+    with pytest.raises(ValueError, match="unit"):
+        cayley_inverse_fast(bad, 3)
+    with pytest.raises(ValueError):
+        cayley_fast(DualVector(np.zeros((3, 3)), np.zeros((3, 3))), 0)
+    with pytest.raises(TypeError):
+        cayley_fast(np.zeros((3, 3)), 3)
+    # raw arrays, threads = 1 and 2 give identical bits
+    r1 = cayley_inverse_arrays(q.real, q.dual, 4, threads=1)
+    r2 = cayley_inverse_arrays(q.real, q.dual, 4, threads=2)
+    assert all(np.array_equal(a, b) for a, b in zip(r1, r2))
+    f1 = cayley_arrays(r1[0], r1[1], 4, threads=1)
+    f2 = cayley_arrays(r1[0], r1[1], 4, threads=2)
+    assert all(np.array_equal(a, b) for a, b in zip(f1, f2))
+
+
+def test_import_dualkin_does_not_import_numba():
+    out = subprocess.run(
+        [sys.executable, "-c", "import sys, dualkin, dualkin.cayley.fast; print('numba' in sys.modules)"],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "False"

@@ -1,0 +1,191 @@
+"""The compiled FK kernel (dualkin.bridge.fast) against the numpy reference and Pinocchio.
+
+The reference (dualkin.bridge.fk) is itself cross-checked against Pinocchio in
+tests/test_fk.py; here the kernel must agree with it to KERNEL_REFERENCE (1e-14,
+scale-relative) on every model of ``dualkin validate --all``, and with Pinocchio directly
+(an independent truth) on a few robots. Timings are never asserted (benchmarks/).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from tolerances import KERNEL_REFERENCE, PINOCCHIO
+
+pytest.importorskip("numba")
+pin = pytest.importorskip("pinocchio")
+
+from dualkin.bridge import fast  # noqa: E402
+from dualkin.bridge.fk import forward_kinematics as reference  # noqa: E402
+from dualkin.bridge.model import DualModel, JointKind  # noqa: E402
+from dualkin.robots import load, random_configurations, random_velocities  # noqa: E402
+
+
+@pytest.fixture(scope="module", autouse=True)
+def kernel():
+    """Compile (or load from numba's cache) once for the whole module."""
+    return fast.warm_up()
+
+
+def _model(name, mimic=False):
+    robot = load(name, mimic=mimic, geometry=False)
+    return robot.model, DualModel(robot.model, robot.name + ("+mimic" if mimic else ""))
+
+
+def _inputs(model, n, seed=0):
+    rng = np.random.default_rng(seed)
+    half = n // 2
+    Q = np.concatenate([
+        random_configurations(model, n - half, rng=rng),
+        random_configurations(model, half, rng=rng, outside_limits=True),
+    ])
+    return Q, random_velocities(model, n, rng=rng)
+
+
+def _rel(a, b):
+    """max over objects of max|a − b| / max(1, max|b|), objects along axis 1 of (k, c, n)."""
+    return float(np.max(np.max(np.abs(a - b), axis=1) / np.maximum(1.0, np.max(np.abs(b), axis=1))))
+
+
+def _targets():
+    from dualkin.bridge.validate import validation_targets
+
+    return validation_targets()
+
+
+@pytest.mark.parametrize("name,mimic", _targets(), ids=lambda x: str(x))
+def test_kernel_matches_reference_on_every_validate_model(name, mimic):
+    try:
+        model, dm = _model(name, mimic)
+    except (RuntimeError, ValueError) as exc:
+        pytest.skip(f"not loadable here: {exc}")
+    Q, V = _inputs(model, 130)  # two full blocks and a partial one
+    ref = reference(dm, Q, V)
+    node_dq, node_tw, frame_dq, frame_tw = fast.run_kernel(
+        dm, dm.check_configuration(Q), V, frames=True
+    )
+    assert _rel(node_dq, ref._node_dq) <= KERNEL_REFERENCE
+    assert _rel(node_tw, ref._node_twist) <= KERNEL_REFERENCE
+    assert _rel(frame_dq, ref._frame_rows()) <= KERNEL_REFERENCE
+    assert _rel(frame_tw, ref._frame_twist_ref_rows("local")) <= KERNEL_REFERENCE
+
+
+def test_every_joint_kind_is_in_the_kernel_test_set():
+    """all_joints (in the validate targets) covers every node kind the kernel knows."""
+    _, dm = _model("all_joints")
+    assert set(dm.nodes_kind.tolist()) == {int(k) for k in JointKind}
+    modes = set(fast.packed(dm).ints[:, 2].tolist())
+    assert {0, 1, 2} <= modes  # plain, unbounded, mimic one-dof nodes
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5", "all_joints"])
+def test_kernel_against_pinocchio(name):
+    model, dm = _model(name)
+    Q, V = _inputs(model, 70, seed=3)
+    res = fast.forward_kinematics(dm, Q, V, frames=True, backend="numba")
+    assert isinstance(res, fast.FastKinematicsResult)
+    data = model.createData()
+    oMi = res.placements.homogeneous()
+    vloc = res.twists.vector6()
+    oMf = res.frame_placements.homogeneous()
+    vf = res.frame_twists("local").vector6()
+    for s in range(Q.shape[0]):
+        q = dm.check_configuration(Q[s])
+        pin.forwardKinematics(model, data, q, V[s])
+        pin.updateFramePlacements(model, data)
+        for i in range(dm.njoints):
+            ref = data.oMi[i].homogeneous
+            assert np.max(np.abs(oMi[s, i] - ref)) <= PINOCCHIO * max(1.0, np.abs(ref).max())
+            vr = data.v[i].vector
+            assert np.max(np.abs(vloc[s, i] - vr)) <= PINOCCHIO * max(1.0, np.abs(vr).max())
+        for f in range(dm.nframes):
+            ref = data.oMf[f].homogeneous
+            assert np.max(np.abs(oMf[s, f] - ref)) <= PINOCCHIO * max(1.0, np.abs(ref).max())
+            vr = pin.getFrameVelocity(model, data, f, pin.LOCAL).vector
+            assert np.max(np.abs(vf[s, f] - vr)) <= PINOCCHIO * max(1.0, np.abs(vr).max())
+
+
+@pytest.mark.parametrize("batch", [(), (1,), (3, 1, 2), (70,)], ids=str)
+def test_dispatch_batch_shapes_and_result_api(batch):
+    model, dm = _model("panda")
+    n = int(np.prod(batch, dtype=int))
+    Q, V = _inputs(model, max(n, 1), seed=5)
+    Q = Q[:n].reshape(batch + (dm.nq,))
+    V = V[:n].reshape(batch + (dm.nv,))
+    ref = dm.forward_kinematics(Q, V)  # numpy reference (DualModel's default)
+    res = dm.forward_kinematics(Q, V, backend="numba")
+    assert res.placements.batch_shape == batch + (dm.njoints,)
+    for a, b in [
+        (res.placements, ref.placements),
+        (res.parent_placements, ref.parent_placements),
+        (res.frame_placements, ref.frame_placements),
+        (res.twists, ref.twists),
+        (res.joint_twists("world"), ref.joint_twists("world")),
+        (res.frame_twists("local_world_aligned"), ref.frame_twists("local_world_aligned")),
+    ]:
+        assert np.max(np.abs(a.real - b.real), initial=0.0) <= KERNEL_REFERENCE * 10
+        assert np.max(np.abs(a.dual - b.dual), initial=0.0) <= KERNEL_REFERENCE * 10
+    J = res.frame_jacobian(dm.nframes - 1, "world")
+    assert np.allclose(J, ref.frame_jacobian(dm.nframes - 1, "world"), atol=1e-12, rtol=0)
+
+
+def test_auto_backend_and_bad_backend():
+    model, dm = _model("ur5")
+    Q, _ = _inputs(model, 200)
+    assert isinstance(fast.forward_kinematics(dm, Q, backend="auto"), fast.FastKinematicsResult)
+    small = fast.forward_kinematics(dm, Q[:3], backend="auto")
+    assert not isinstance(small, fast.FastKinematicsResult)  # below AUTO_MIN_BATCH: numpy
+    with pytest.raises(ValueError, match="backend"):
+        fast.forward_kinematics(dm, Q, backend="cuda")
+    with pytest.raises(ValueError, match="nq"):
+        fast.forward_kinematics(dm, Q[:, :3], backend="numba")
+
+
+def test_threads_share_blocks_with_identical_results():
+    model, dm = _model("talos_full")
+    Q, V = _inputs(model, 3000, seed=9)
+    Qc = dm.check_configuration(Q)
+    one = fast.run_kernel(dm, Qc, V, threads=1)
+    two = fast.run_kernel(dm, Qc, V, threads=2)
+    four = fast.run_kernel(dm, Qc, V, threads=4)
+    for a, b, c in zip(one[:2], two[:2], four[:2]):
+        assert np.array_equal(a, b) and np.array_equal(a, c)
+
+
+def test_huge_angles_fall_back_to_the_reference():
+    """Angles beyond the kernel's trusted sincos range are recomputed with the reference."""
+    model, dm = _model("panda")
+    Q, V = _inputs(model, 150, seed=2)
+    Q[70, 0] = 3e13  # block 1 of 3
+    Q[71, 3] = -1e15
+    ref = reference(dm, Q, V)
+    node_dq, node_tw, _, _ = fast.run_kernel(dm, dm.check_configuration(Q), V)
+    assert _rel(node_dq, ref._node_dq) <= KERNEL_REFERENCE
+    assert _rel(node_tw, ref._node_twist) <= KERNEL_REFERENCE
+
+
+def test_reused_output_arrays_are_overwritten():
+    model, dm = _model("panda")
+    Q, V = _inputs(model, 200, seed=4)
+    Qc = dm.check_configuration(Q)
+    nn = dm.n_nodes
+    out = (np.full((nn, 8, 200), np.nan), np.full((nn, 6, 200), np.nan), None, None)
+    fast.run_kernel(dm, Qc, V, out=out)
+    ref = reference(dm, Q, V)
+    assert _rel(out[0], ref._node_dq) <= KERNEL_REFERENCE
+    assert _rel(out[1], ref._node_twist) <= KERNEL_REFERENCE
+
+
+def test_import_dualkin_bridge_does_not_import_numba():
+    code = (
+        "import sys, dualkin, dualkin.bridge, dualkin.bridge.fast, dualkin.bridge.chunked,"
+        " dualkin.bridge.distributed, dualkin.cayley.fast\n"
+        "print('numba' in sys.modules, 'dask' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "False False"
