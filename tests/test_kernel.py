@@ -62,7 +62,7 @@ def test_kernel_matches_reference_on_every_validate_model(name, mimic):
         model, dm = _model(name, mimic)
     except (RuntimeError, ValueError) as exc:
         pytest.skip(f"not loadable here: {exc}")
-    Q, V = _inputs(model, 130)  # two full blocks and a partial one
+    Q, V = _inputs(model, 600)  # two full blocks of 256 and a partial one
     ref = reference(dm, Q, V)
     node_dq, node_tw, frame_dq, frame_tw = fast.run_kernel(
         dm, dm.check_configuration(Q), V, frames=True
@@ -158,8 +158,8 @@ def test_threads_share_blocks_with_identical_results():
 def test_huge_angles_fall_back_to_the_reference():
     """Angles beyond the kernel's trusted sincos range are recomputed with the reference."""
     model, dm = _model("panda")
-    Q, V = _inputs(model, 150, seed=2)
-    Q[70, 0] = 3e13  # block 1 of 3
+    Q, V = _inputs(model, 600, seed=2)
+    Q[70, 0] = 3e13  # in the first block (of 256)
     Q[71, 3] = -1e15
     ref = reference(dm, Q, V)
     node_dq, node_tw, _, _ = fast.run_kernel(dm, dm.check_configuration(Q), V)

@@ -33,9 +33,11 @@ from numba.extending import intrinsic
 
 from ..._jit import _FM, SINCOS_LIMIT, prefer_wide_vectors, sincos
 
-#: configurations per block (compile-time constant; a block's W of the largest example
-#: robot, 102 nodes × 14 rows × 64 × 8 B = 0.7 MB, stays in L2)
-BLOCK = 64
+#: configurations per block (compile-time constant). Measured on panda, talos_full and
+#: tiago_dual (benchmarks/README.md): 256 is 1.5–2× faster than 64 (longer vector loops,
+#: fewer per-node overheads, longer contiguous runs in the output rows); each node's rows
+#: are copied out while still in L1, so the block's W may exceed L2 for large robots.
+BLOCK = 256
 
 _ROWS = 14
 
@@ -475,6 +477,17 @@ def _frame(W, FW, f, node, F, m, with_v):
 
 
 @njit(cache=True, fastmath=_FM, error_model="numpy")
+def _copy_rows(Wb, out, k, a, m, rows, first):
+    """out[k, r, a:a+m] = block rows ``first + r`` of object k (node or frame)."""
+    prefer_wide_vectors()
+    for r in range(rows):
+        src = Wb[(_ROWS * k + first + r) * BLOCK : (_ROWS * k + first + r) * BLOCK + m]
+        dst = out[k, r, a : a + m]
+        for t in range(m):
+            dst[t] = src[t]
+
+
+@njit(cache=True, fastmath=_FM, error_model="numpy")
 def _copy_out(Wb, out, a, m, rows, first):
     """out[k, r, a:a+m] = block rows ``first + r`` of every object k (node or frame)."""
     prefer_wide_vectors()
@@ -568,13 +581,18 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw,
                 for t in range(m):
                     row[t] = va[t, j]
         flags[blk] = bad
+        _copy_rows(W, out_dq, 0, a, m, 8, 0)
+        if with_v:
+            _copy_rows(W, out_tw, 0, a, m, 6, 8)
         for i in range(1, nn):
             _node(W, QV, AS, i, parent[i], kind[i], mode[i], iq[i], ivr[i], P, L1,
                   reals[i, R_SCALE], reals[i, R_OFFSET], reals[i, R_PITCH], vecs, screw, m,
                   with_v)
-        _copy_out(W, out_dq, a, m, 8, 0)
-        if with_v:
-            _copy_out(W, out_tw, a, m, 6, 8)
+            # copied out while the node's rows are still in L1 (a block's W of a large
+            # robot does not fit in L2: 102 nodes × 14 rows × 256 × 8 B = 2.9 MB)
+            _copy_rows(W, out_dq, i, a, m, 8, 0)
+            if with_v:
+                _copy_rows(W, out_tw, i, a, m, 6, 8)
         if with_frames:
             for f in range(nf):
                 _frame(W, FW, f, frame_node[f], F, m, with_v)
