@@ -76,10 +76,14 @@ def edge_case_homogeneous(rng) -> np.ndarray:
 
 
 def scale_relative_error(x, ref) -> float:
-    """max |x − ref| / max(1, max |ref|) over the last axes, maximised over the batch."""
+    """max over the first axis of |x_i − ref_i|∞ / max(1, |ref_i|∞) (each item its own scale)."""
     x = np.asarray(x, float)
     ref = np.asarray(ref, float)
-    return float(np.max(np.abs(x - ref)) / max(1.0, float(np.max(np.abs(ref)))))
+    if ref.ndim == 0:
+        return float(abs(x - ref) / max(1.0, abs(float(ref))))
+    diff = np.abs(x - ref).reshape(len(ref), -1).max(axis=1)
+    scale = np.maximum(1.0, np.abs(ref).reshape(len(ref), -1).max(axis=1))
+    return float(np.max(diff / scale))
 
 
 def richardson_derivative(f, x0: float, h: float = 1e-3):

@@ -114,16 +114,22 @@ def test_exp6_log6(cases):
     ref = np.stack([pin.exp6(pin.Motion(v)).homogeneous for v in m])
     assert scale_relative_error(DualQuaternion.from_euler_vector(alpha).matrix(), ref) <= PINOCCHIO
     assert scale_relative_error(se3_from_dual_tensor(DualTensor.exp(alpha)), ref) <= PINOCCHIO
-    # log: compare away from the half-turn, where the axis sign is ambiguous
+    # log: direct comparison where pin.log6 itself is accurate. Near the half-turn its own
+    # round trip exp6(log6(M)) misses M by up to ~1e-11 (measured 7.8e-12 at π − 0.004),
+    # and the axis sign is ambiguous at π, so there Pinocchio's exp6 is the judge.
     q = dual_quaternion_from_se3(T)
     mine = motion_from_dual_vector(q.euler_vector())
     ref_log = np.stack([pin.log6(M).vector for M in pin_list(T)])
     angle = np.linalg.norm(ref_log[:, 3:], axis=1)
-    ok = angle < np.pi - 1e-4
+    ok = angle < np.pi - 0.03
     assert scale_relative_error(mine[ok], ref_log[ok]) <= PINOCCHIO
-    # at every angle, exp6 of our log is the pose (Pinocchio as the judge)
     back = np.stack([pin.exp6(pin.Motion(v)).homogeneous for v in mine])
-    assert scale_relative_error(back, T) <= PINOCCHIO
+    assert scale_relative_error(back, T) <= EXACT
+    near_pi = ~ok
+    pin_back = np.stack([pin.exp6(pin.Motion(v)).homogeneous for v in ref_log[near_pi]])
+    assert scale_relative_error(back[near_pi], T[near_pi]) <= scale_relative_error(
+        pin_back, T[near_pi]
+    )
 
 
 def test_single_objects_round_trip():
