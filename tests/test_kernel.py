@@ -189,3 +189,22 @@ def test_import_dualkin_bridge_does_not_import_numba():
                          timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False False"
+
+
+def test_result_pool_never_overwrites_live_results():
+    """Fresh results may reuse pooled arrays, but never one a result or a view still holds."""
+    model, dm = _model("panda")
+    Q1, _ = _inputs(model, 20_000, seed=11)  # 1.6 MB of placements: pooled
+    Q2, _ = _inputs(model, 20_000, seed=12)
+    r1 = fast.forward_kinematics(dm, Q1, backend="numba")
+    kept = r1.placements  # a view of r1's buffer
+    expected = kept.real.copy()
+    del r1
+    r2 = fast.forward_kinematics(dm, Q2, backend="numba")
+    assert np.array_equal(kept.real, expected)
+    r3 = fast.forward_kinematics(dm, Q2, backend="numba")
+    assert r3._node_dq is not r2._node_dq
+    assert np.array_equal(r3.placements.real, r2.placements.real)
+    del kept
+    r4 = fast.forward_kinematics(dm, Q1, backend="numba")  # may reuse r1's buffer now
+    assert np.array_equal(r4.placements.real, expected)

@@ -33,9 +33,12 @@ def default_threads() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+_DEFAULT = default_threads()
+
+
 def threads() -> int:
     """Number of threads (the caller plus helpers) the kernels use."""
-    return _nthreads if _nthreads is not None else default_threads()
+    return _nthreads if _nthreads is not None else _DEFAULT
 
 
 def set_threads(n: int | None) -> None:
@@ -74,14 +77,16 @@ if hasattr(os, "register_at_fork"):
     os.register_at_fork(after_in_child=_reset_after_fork)
 
 
-def run_shared(fn, helper_args: tuple, caller_args: tuple, nthreads: int | None = None) -> None:
+def run_shared(fn, helper_args, caller_args: tuple, nthreads: int | None = None) -> None:
     """Run ``fn(*helper_args)`` on the helpers and ``fn(*caller_args)`` here.
 
-    The two argument tuples differ only in the caller's "wait until every block is done"
-    flag: ``fn`` must share its work through a counter in the arguments and, for the
-    caller, return only when all of it is finished.
+    ``helper_args`` is one tuple for every helper, or a list of one tuple per helper (e.g.
+    each with its own scratch array). The tuples differ from the caller's in the "wait
+    until every block is done" flag: ``fn`` must share its work through a counter in the
+    arguments and, for the caller, return only when all of it is finished.
     """
     n = threads() if nthreads is None else nthreads
-    for jobs in _ensure(n - 1) if n > 1 else ():
-        jobs.put((fn, helper_args))
+    helpers = _ensure(n - 1) if n > 1 else []
+    for k, jobs in enumerate(helpers):
+        jobs.put((fn, helper_args[k] if isinstance(helper_args, list) else helper_args))
     fn(*caller_args)

@@ -31,6 +31,7 @@ The kernel and the reference agree to ≤ 1e-14 (scale-relative) on every robot 
 from __future__ import annotations
 
 import time
+import weakref
 
 import numpy as np
 
@@ -51,6 +52,7 @@ __all__ = [
     "packed",
     "resolve_backend",
     "run_kernel",
+    "set_pool_bytes",
     "set_threads",
     "threads",
     "warm_up",
@@ -87,12 +89,18 @@ def resolve_backend(backend: str | None, n: int) -> str:
     return backend
 
 
+_FK = None
+
+
 def _kernel_module():
-    try:
-        from . import _fk
-    except ImportError as exc:  # pragma: no cover - numba missing
-        raise ImportError(f"{_NUMBA_HINT} ({exc})") from None
-    return _fk
+    global _FK
+    if _FK is None:
+        try:
+            from . import _fk
+        except ImportError as exc:  # pragma: no cover - numba missing
+            raise ImportError(f"{_NUMBA_HINT} ({exc})") from None
+        _FK = _fk
+    return _FK
 
 
 class _LazyCoefficients:
@@ -185,10 +193,10 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     with_v = v2 is not None
     if out is None:
         out = (
-            np.empty((nn, 8, n)),
-            np.empty((nn, 6, n)) if with_v else None,
-            np.empty((nf, 8, n)) if frames else None,
-            np.empty((nf, 6, n)) if (frames and with_v) else None,
+            _POOL.empty((nn, 8, n)),
+            _POOL.empty((nn, 6, n)) if with_v else None,
+            _POOL.empty((nf, 8, n)) if frames else None,
+            _POOL.empty((nf, 6, n)) if (frames and with_v) else None,
         )
     node_dq, node_tw, frame_dq, frame_tw = out
     nblocks = (n + fk.BLOCK - 1) // fk.BLOCK
@@ -209,10 +217,14 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     nthreads = _threads.threads() if threads is None else int(threads)
     if n < PARALLEL_MIN_BATCH or nblocks < 2:
         nthreads = 1
-    caller = body[:2] + (np.array([with_v, bool(frames), 1], dtype=np.int64),) + body[3:]
+    scratch = _scratch(fk, dm, nthreads)
+    head = body[:2]
+    tail = body[3:]
+    caller = head + (_OPTS[(with_v, bool(frames), 1)],) + tail + (scratch[0],)
     if nthreads > 1:
-        helper = body[:2] + (np.array([with_v, bool(frames), 0], dtype=np.int64),) + body[3:]
-        _threads.run_shared(fk.fk_blocks, helper, caller, nthreads)
+        helper = head + (_OPTS[(with_v, bool(frames), 0)],) + tail
+        _threads.run_shared(fk.fk_blocks, [helper + (w,) for w in scratch[1:]], caller,
+                            nthreads)
     else:
         fk.fk_blocks(*caller)
     if flags.any():
@@ -223,8 +235,104 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
 #: batches below this run on the calling thread only (waking a helper costs more)
 PARALLEL_MIN_BATCH = 512
 
+_OPTS = {(a, b, c): np.array([a, b, c], dtype=np.int64)
+         for a in (False, True) for b in (False, True) for c in (0, 1)}
 _EMPTY2 = np.empty((0, 0))
 _EMPTY3 = np.empty((0, 0, 0))
+
+
+class _BufferPool:
+    """Result arrays of the last calls, handed out again once nothing refers to them.
+
+    A fresh multi-megabyte array costs the OS a page fault and zeroing per 4 kB page,
+    which at these speeds is as much as the kernel's own work (panda, N = 10⁴: 197 vs
+    91 ns per configuration, benchmarks/README.md); glibc maps each such allocation anew.
+    The pool keeps references to the arrays it handed out (at most ``max_bytes`` in all)
+    and reuses one only when its reference count shows that no result, view or other
+    object holds it any more (CPython: every numpy view keeps its base alive), so a result
+    the caller still has is never overwritten. ``set_pool_bytes(0)`` disables it.
+    """
+
+    def __init__(self, max_bytes: int = 512 * 2**20):
+        self.max_bytes = max_bytes
+        self._items: list = []
+
+    def empty(self, shape) -> np.ndarray:
+        import sys
+
+        shape = tuple(int(x) for x in shape)
+        nbytes = 8 * int(np.prod(shape, dtype=np.int64))
+        if self.max_bytes <= 0 or nbytes < 2**20 or nbytes > self.max_bytes:
+            return np.empty(shape)
+        for k, arr in enumerate(self._items):
+            # 3 = the list, the loop variable, getrefcount's argument
+            if arr.shape == shape and sys.getrefcount(arr) <= 3:
+                self._items.append(self._items.pop(k))  # most recently used last
+                return arr
+        arr = np.empty(shape)
+        self._items.append(arr)
+        total = sum(a.nbytes for a in self._items)
+        k = 0
+        while total > self.max_bytes and k < len(self._items):
+            old = self._items[k]
+            if sys.getrefcount(old) <= 3 and old is not arr:
+                total -= old.nbytes
+                del self._items[k]
+            else:
+                k += 1
+        if total > self.max_bytes:  # everything is in use: stop tracking the new one
+            self._items.remove(arr)
+        return arr
+
+
+_POOL = _BufferPool()
+
+
+def set_pool_bytes(max_bytes: int) -> None:
+    """Memory the result-array pool may keep (default 512 MB; 0 turns it off)."""
+    _POOL.max_bytes = int(max_bytes)
+    if max_bytes <= 0:
+        _POOL._items.clear()
+
+
+_SCRATCH = weakref.WeakKeyDictionary()
+
+
+def _scratch(fk, dm, nthreads: int) -> list:
+    """Work arrays for one call: the caller's (from a free list), then one per helper.
+
+    Each holds :func:`~dualkin.bridge.fast._fk.scratch_size` doubles (frames included) and
+    is kept between calls, per model: at 256 configurations per block it is 0.3–3 MB,
+    which malloc would map and the OS zero on every call. A helper thread runs its jobs
+    one after the other, so helper k always gets the same array; the caller's comes from a
+    free list (so that calls from several Python threads at once never share one) and
+    goes back when the call's lease is dropped.
+    """
+    size = fk.scratch_size(dm.nq, dm.nv, dm.n_nodes, dm.nframes)
+    store = _SCRATCH.get(dm)
+    if store is None or store["size"] < size:
+        store = {"size": size, "free": [], "helpers": []}
+        _SCRATCH[dm] = store
+    free = store["free"]
+    try:
+        mine = free.pop()
+    except IndexError:
+        mine = np.empty(size)
+    helpers = store["helpers"]
+    while len(helpers) < nthreads - 1:
+        helpers.append(np.empty(size))
+    return _Lease([mine] + helpers[: nthreads - 1], free)
+
+
+class _Lease(list):
+    """The call's scratch arrays; the caller's goes back to the free list when dropped."""
+
+    def __init__(self, items, free):
+        super().__init__(items)
+        self._free = free
+
+    def __del__(self):
+        self._free.append(self[0])
 
 
 def _recompute_flagged(dm, q2, v2, flags, block, node_dq, node_tw, frame_dq, frame_tw):
@@ -300,7 +408,7 @@ def _warm_fk(fk) -> None:
     fk.fk_blocks(np.zeros((1, nq)), np.zeros((1, nv)), np.array([1, 1, 1], dtype=np.int64),
                  *model, np.empty((nn, 8, 1)), np.empty((nn, 6, 1)), np.empty((nf, 8, 1)),
                  np.empty((nf, 6, 1)), np.empty(1, dtype=np.int8),
-                 np.zeros(2, dtype=np.int64))  # fmt: skip
+                 np.zeros(2, dtype=np.int64), np.empty(fk.scratch_size(nq, nv, nn, nf)))  # fmt: skip
 
 
 def compare_with_reference(dm, q, v=None, *, frames: bool = True) -> dict:

@@ -520,7 +520,7 @@ R_P, R_L1, R_SCALE, R_OFFSET, R_PITCH, R_VECS, R_SCREW = 0, 8, 16, 17, 18, 19, 2
 
 @njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
 def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw, out_f,
-              out_ft, flags, sync):
+              out_ft, flags, sync, scratch):
     """Batched FK of the packed model over q ``(n, nq)`` (and v ``(n, nv)``), block by block.
 
     ``opts`` int64 ``[with_v, with_frames, wait]``. Blocks of :data:`BLOCK` configurations
@@ -531,7 +531,8 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw,
     until every block is done. Writes ``out_dq[i, :, k]`` (node i, 8 components),
     ``out_tw[i, :, k]`` (ω, v) with v, per frame ``out_f``/``out_ft`` with frames, and
     ``flags[b] = 1`` for a block holding an angle beyond ``row_limit`` (the caller
-    recomputes those configurations with the numpy reference).
+    recomputes those configurations with the numpy reference). ``scratch``: this thread's
+    work array of at least :func:`scratch_size` doubles (not shared between threads).
     """
     prefer_wide_vectors()
     n, nq = q.shape
@@ -550,10 +551,15 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw,
     L1 = reals[:, R_L1 : R_L1 + 8]
     vecs = reals[:, R_VECS : R_VECS + 9]
     screw = reals[:, R_SCREW : R_SCREW + 6]
-    QV = np.empty((nq + nv) * BLOCK)
-    W = np.empty(nn * _ROWS * BLOCK)
-    AS = np.empty(_ROWS * BLOCK)
-    FW = np.empty(nf * _ROWS * BLOCK) if with_frames else np.empty(0)
+    # the thread's scratch (reused across calls: at 256 configurations per block it is
+    # 0.3–3 MB, which malloc would map and the OS zero on every call)
+    o1 = (nq + nv) * BLOCK
+    o2 = o1 + nn * _ROWS * BLOCK
+    o3 = o2 + _ROWS * BLOCK
+    QV = scratch[:o1]
+    W = scratch[o1:o2]
+    AS = scratch[o2:o3]
+    FW = scratch[o3 : o3 + nf * _ROWS * BLOCK] if with_frames else scratch[:0]
     W[: _ROWS * BLOCK] = 0.0
     W[:BLOCK] = 1.0
     while True:
@@ -603,6 +609,11 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw,
     if opts[2] != 0:
         while _atomic_add(sync, 1, 0) < nblocks:
             pass
+
+
+def scratch_size(nq: int, nv: int, n_nodes: int, nframes: int) -> int:
+    """Doubles of scratch one thread of :func:`fk_blocks` needs (frames included)."""
+    return ((nq + nv) + n_nodes * _ROWS + _ROWS + nframes * _ROWS) * BLOCK
 
 
 #: angle rows are checked against this (sincos is trusted to SINCOS_LIMIT, see _trig)
