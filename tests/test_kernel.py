@@ -208,3 +208,21 @@ def test_result_pool_never_overwrites_live_results():
     del kept
     r4 = fast.forward_kinematics(dm, Q1, backend="numba")  # may reuse r1's buffer now
     assert np.array_equal(r4.placements.real, expected)
+
+
+def test_result_pool_budget_and_switch_off():
+    model, dm = _model("ur5")
+    Q, _ = _inputs(model, 20_000, seed=13)
+    fast.set_pool_bytes(20 * 2**20)  # two of these 9 MB result buffers
+    try:
+        held = [fast.forward_kinematics(dm, Q, backend="numba") for _ in range(3)]
+        assert len({id(r._node_dq) for r in held}) == 3  # all alive: three arrays
+        del held[1:]
+        fast.set_pool_bytes(10 * 2**20)
+        assert sum(a.nbytes for a in fast._POOL._items if a is not held[0]._node_dq) <= 10 * 2**20
+        fast.set_pool_bytes(0)
+        assert all(a is held[0]._node_dq for a in fast._POOL._items)  # only the live one
+        r = fast.forward_kinematics(dm, Q, backend="numba")
+        assert np.array_equal(r.placements.real, held[0].placements.real)
+    finally:
+        fast.set_pool_bytes(512 * 2**20)

@@ -281,7 +281,7 @@ class _BufferPool:
             else:
                 k += 1
         if total > self.max_bytes:  # everything is in use: stop tracking the new one
-            self._items.remove(arr)
+            self._items = [a for a in self._items if a is not arr]
         return arr
 
 
@@ -289,10 +289,21 @@ _POOL = _BufferPool()
 
 
 def set_pool_bytes(max_bytes: int) -> None:
-    """Memory the result-array pool may keep (default 512 MB; 0 turns it off)."""
+    """Memory the result-array pool may keep (default 512 MB; 0 turns it off).
+
+    Arrays beyond the new budget that no result uses any more are released at once.
+    """
+    import sys
+
     _POOL.max_bytes = int(max_bytes)
-    if max_bytes <= 0:
-        _POOL._items.clear()
+    keep, total = [], 0
+    for a in reversed(_POOL._items):  # most recently used first
+        if total + a.nbytes <= _POOL.max_bytes:
+            keep.append(a)
+            total += a.nbytes
+        elif sys.getrefcount(a) > 3:  # in use: tracked until its result is dropped
+            keep.append(a)
+    _POOL._items = keep[::-1]
 
 
 _SCRATCH = weakref.WeakKeyDictionary()
