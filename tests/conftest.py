@@ -18,6 +18,16 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 BATCH_SHAPES = [(), (1,), (3, 1, 2)]
 
 
+@pytest.fixture(autouse=True)
+def _seed_pinocchio():
+    """Pinocchio's own RNG (SE3.Random, Motion.Random, randomConfiguration) is seeded per test."""
+    try:
+        import pinocchio
+    except ImportError:  # the core tests need no Pinocchio
+        return
+    pinocchio.seed(20261214)
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261214)

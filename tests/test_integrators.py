@@ -95,11 +95,11 @@ def test_constant_twist_batched_over_initial_poses():
         assert pose_error(r.final_pose, expect) <= 1e-10
     # per-element twists: a (3, 1, 2, 6) array
     nus = rng.normal(size=(3, 1, 2, 6))
-    r = integrate(lambda t: nus, T0, (0.0, 1.0), "cayley3", method="rk4", step=0.02)
+    r = integrate(lambda t: nus, T0, (0.0, 1.0), "cayley3", method="rk4", step=0.01)
     flat = [pin.exp6(pin.Motion(n)) * m for n, m in zip(nus.reshape(6, 6), starts)]
     assert pose_error(r.final_pose, dq(np.stack([m.homogeneous for m in flat]).reshape(3, 1, 2, 4, 4))) <= 1e-8
     # RK4 on a batch equals RK4 element by element (one shared grid)
-    single = integrate(lambda t: nus[2, 0, 1], starts[5], (0.0, 1.0), "cayley3", method="rk4", step=0.02)
+    single = integrate(lambda t: nus[2, 0, 1], starts[5], (0.0, 1.0), "cayley3", method="rk4", step=0.01)
     assert pose_error(r.final_pose[2, 0, 1], single.final_pose) <= 1e-14
 
 
