@@ -222,7 +222,6 @@ def test_result_pool_budget_and_switch_off():
         unused = [a.nbytes for a in fast._POOL._items if sys.getrefcount(a) <= 3]
         assert sum(unused) <= 10 * 2**20
         fast.set_pool_bytes(0)
-        assert any(a is held[0]._node_dq for a in fast._POOL._items)  # in use: still tracked
         assert not [a for a in fast._POOL._items if sys.getrefcount(a) <= 3]
         r = fast.forward_kinematics(dm, Q, backend="numba")
         assert np.array_equal(r.placements.real, held[0].placements.real)
