@@ -60,7 +60,14 @@ def main(argv=None) -> int:
             print(f"{r['robot']:<11}" + "".join(
                 f"{c:>10}" if isinstance(c, int) else f"{c:>10.1f}" for c in cells), flush=True)
 
-        report["fk"] = bench.fk_rows(robots, sizes, rounds=args.rounds, progress=show)
+        # N = 10⁶ for the two small robots only: for tiago_dual one FK with velocities of
+        # 10⁶ configurations is 1.1 GB of results, and the table holds three such buffers
+        # per contender (the 10⁷ run below goes through the chunked driver instead)
+        rows = []
+        for r in robots:
+            sz = sizes if r in ("panda", "ur5") else tuple(n for n in sizes if n <= 100_000)
+            rows += bench.fk_rows((r,), sz, rounds=args.rounds, progress=show)
+        report["fk"] = rows
 
     if "scaling" not in args.skip:
         print("\n2. cost against the number of joints (kernel, reused arrays, N = 20000)")

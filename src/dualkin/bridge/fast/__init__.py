@@ -264,10 +264,12 @@ class _BufferPool:
         nbytes = 8 * int(np.prod(shape, dtype=np.int64))
         if self.max_bytes <= 0 or nbytes < 2**20 or nbytes > self.max_bytes:
             return np.empty(shape)
-        for k, arr in enumerate(self._items):
-            # 3 = the list, the loop variable, getrefcount's argument
+        items = self._items
+        for k in range(len(items)):  # (not enumerate: its reused tuple holds a reference)
+            arr = items[k]
+            # 3 = the list, this variable, getrefcount's argument: nothing else holds it
             if arr.shape == shape and sys.getrefcount(arr) <= 3:
-                self._items.append(self._items.pop(k))  # most recently used last
+                items.append(items.pop(k))  # most recently used last
                 return arr
         arr = np.empty(shape)
         self._items.append(arr)
