@@ -249,9 +249,23 @@ from dualkin.bridge.fast.bench import _load, _sampler
 from dualkin.bridge.chunked import forward_kinematics_chunked
 from dualkin.robots import random_velocities
 robot, n, with_v, progress = sys.argv[1], int(sys.argv[2]), sys.argv[3] == "1", sys.argv[4] == "1"
+
+
+def peak_mb():
+    # VmHWM: peak resident set of this process's memory map. (ru_maxrss would also count
+    # the parent's pages at fork time: Linux keeps it across exec.)
+    try:
+        for line in open("/proc/self/status"):
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
 warm_up()
 model, dm = _load(robot)
-rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+rss0 = peak_mb()
 v = None
 if with_v:
     def v(a, b):
@@ -264,8 +278,8 @@ ee = res.joint_placements
 print(json.dumps({"robot": robot, "N": n, "velocities": with_v, "chunk": res.chunk_size,
                   "chunks": res.chunks, "seconds": wall, "seconds_fk": res.seconds_fk,
                   "ns_fk": 1e9 * res.seconds_fk / n, "ns_total": 1e9 * wall / n,
-                  "maxrss_MB_before": rss0 / 1024.0,
-                  "maxrss_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+                  "maxrss_MB_before": rss0,
+                  "maxrss_MB": peak_mb(),
                   "kept_MB": ee.nbytes / 2**20,
                   "ee_finite": bool(np.isfinite(ee).all())}))
 """
