@@ -227,3 +227,14 @@ def test_result_pool_budget_and_switch_off():
         assert np.array_equal(r.placements.real, held[0].placements.real)
     finally:
         fast.set_pool_bytes(512 * 2**20)
+
+
+def test_bench_command_runs_and_rejects_bad_input(capsys):
+    from dualkin.cli import main
+
+    assert main(["bench", "ur5", "--sizes", "10", "300", "--rounds", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "ratio" in out and "ur5" in out and "warm-up" in out
+    assert main(["bench", "no_such_robot", "--sizes", "10"]) == 2
+    assert main(["bench", "ur5", "--sizes", "0"]) == 2
+    capsys.readouterr()
