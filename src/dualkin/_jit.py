@@ -17,8 +17,8 @@ LLVM vectorises inside a loop over the batch:
 * the quadrant k mod 4 by selects.
 
 Measured against 80-bit ``np.sin``/``np.cos`` of ``np.longdouble`` (tests/test_fast_trig.py):
-≤ 0.8 ulp for every |x| ≤ 10¹² tried (glibc's own: ≤ 0.52), ≈ 4 ns a pair in a vectorised
-loop against ≈ 20 ns for ``np.sin`` + ``np.cos``. Arguments beyond :data:`SINCOS_LIMIT`
+≤ 1.5 ulp for every |x| ≤ 10¹² tried (glibc's own: ≤ 0.52), ≈ 1.2 ns a pair in a
+vectorised loop with 512-bit vectors against ≈ 20 ns for ``np.sin`` + ``np.cos``. Arguments beyond :data:`SINCOS_LIMIT`
 (2⁴⁰ ≈ 1.1·10¹² rad, past anything measured) are not trusted: the kernels flag the batch
 elements that have one and recompute them with the numpy reference.
 """

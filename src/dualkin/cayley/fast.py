@@ -15,13 +15,16 @@ of any batch shape, or raw arrays (``real``, ``dual``) via :func:`cayley_arrays`
 has at least :data:`MIN_BATCH` poses, else the reference functions. numba is never
 imported by ``import dualkin`` (tests/test_fast_conversions.py checks ``sys.modules``).
 
-Agreement with the reference (measured, tests/test_fast_conversions.py): ≤ 1e-15 absolute on
-unit dual quaternions and ≤ 1e-14 scale-relative on coordinates, for n = 1…8 and 10⁵ poses
-including pure translations, near-identity and near-half-turn rotations. Inputs are
+Agreement with the reference (tests/test_fast_conversions.py, 2·10⁴ poses including pure
+translations, pure rotations, near-identity and near-half-turn rotations, n = 1 … 8):
+coordinates ≤ 1e-14 scale-relative (measured ≤ 8e-16), poses ≤ 1e-14 relative to the size
+of the coordinates they come from (near a pole of the chart, n = 1 with |v| ~ 10³, the
+dual part is a difference of terms of that size in both codes). Inputs are
 checked like the reference (unit dual quaternions, finite vectors) unless ``check=False``.
 
-Speed (``benchmarks/cayley_fast.py``, 10⁶ poses, n = 3): forward and inverse are measured
-against SciPy's ``Rotation.from_mrp``/``as_mrp`` on 10⁶ rotations in the same run.
+Speed (``benchmarks/fk_kernel.py`` table 5, ``dualkin bench --cayley``; 10⁶ poses, n = 3,
+measured against SciPy's ``Rotation.from_mrp``/``as_mrp`` on 10⁶ rotations in the same
+run): inverse 15.0 vs 8.1 ms, forward 19.3 vs 32.2 ms.
 """
 
 from __future__ import annotations

@@ -4,16 +4,17 @@ Loaded lazily by :mod:`dualkin.bridge.fast`; see there for the public entry poin
 packing of a :class:`~dualkin.bridge.model.DualModel` into the arrays used here
 (:class:`dualkin.bridge.fast.pack.PackedModel`).
 
-Layout. The batch is cut into blocks of :data:`BLOCK` configurations; ``prange`` hands
-blocks to the threads. Inside a block everything is structure-of-arrays with the batch
-innermost and contiguous: the block's q and v transposed into ``QV[(row)·BLOCK + t]``, and
+Layout. The batch is cut into blocks of :data:`BLOCK` configurations, claimed by the
+threads from an atomic counter (:func:`fk_blocks`, :mod:`dualkin._parallel`; numba's
+``prange`` cost 45–90 µs per call to start on this machine). Inside a block everything is
+structure-of-arrays with the batch innermost and contiguous: the block's q and v transposed into ``QV[(row)·BLOCK + t]``, and
 node i's 8 dual-quaternion components then 6 twist components (ω, v) in
 ``W[(14·i + row)·BLOCK + t]``. BLOCK is a compile-time constant, so all rows of one node
-sit at constant distances and LLVM needs one overlap check per loop (parent rows vs node
-rows) to vectorise it: every per-node loop below is straight-line code over t, its trig
-the branch-free :func:`~dualkin.bridge.fast._trig.sincos`. The finished block is copied
-to the output arrays (node, component, batch) — the layout of the numpy reference
-(:mod:`dualkin.bridge.fk`).
+sit at constant distances and LLVM needs few overlap checks per loop to vectorise it
+(the rules the loops follow are listed below ``_tuple8``): every per-node loop is
+straight-line code over t, its trig the branch-free :func:`dualkin._jit.sincos`. Each
+finished node is copied to the output arrays (node, component, batch) — the layout of the
+numpy reference (:mod:`dualkin.bridge.fk`) — while its rows are still in L1.
 
 Per node (paper notation; DESIGN.md conventions): the local transform A = P ⊗ M_j(q) of
 the node (P its constant placement, M_j its joint motion), the world placement
