@@ -9,8 +9,9 @@ batch). It is also reached as ``DualModel.forward_kinematics(q, v, backend=...)`
 Backends:
 
 * ``"numba"``: the kernel of :mod:`dualkin.bridge.fast._fk` (structure-of-arrays blocks
-  of 64 configurations, the batch innermost, a vectorised ``sincos``, ``prange`` over
-  blocks). Raises ``ImportError`` with an install hint when numba is missing.
+  of 256 configurations, the batch innermost, 512-bit vector loops, a vectorised
+  ``sincos``, blocks shared by :func:`threads` threads through an atomic counter).
+  Raises ``ImportError`` with an install hint when numba is missing.
 * ``"numpy"``: the reference.
 * ``"auto"`` (default here): numba when it is importable and the batch has at least
   :data:`AUTO_MIN_BATCH` elements, else numpy.
