@@ -27,11 +27,13 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit, types
+from numba.core import cgutils
 from numba.extending import intrinsic
 
 __all__ = [
     "SINCOS_LIMIT",
     "atan2_nonneg",
+    "atomic_add",
     "fma",
     "prefer_wide_vectors",
     "sincos",
@@ -183,3 +185,17 @@ def atan2_nonneg_array(y, x, out):
     prefer_wide_vectors()
     for i in range(y.size):
         out[i] = atan2_nonneg(y[i], x[i])
+
+
+@intrinsic
+def atomic_add(typingctx, arr, idx, val):
+    """``old = arr[idx]; arr[idx] += val`` atomically (sequentially consistent); int64 arrays."""
+    sig = types.int64(arr, types.intp, types.int64)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]])
+        return builder.atomic_rmw("add", ptr, args[2], "seq_cst")
+
+    return sig, codegen

@@ -9,26 +9,12 @@ counter so that several threads can share one call (``dualkin.bridge.fast._threa
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import njit
 
 from .._jit import _FM, atan2_nonneg, prefer_wide_vectors, sincos
+from .._jit import atomic_add as _atomic_add
 
 B = 64
-
-
-@intrinsic
-def _atomic_add(typingctx, arr, idx, val):
-    sig = types.int64(arr, types.intp, types.int64)
-
-    def codegen(context, builder, signature, args):
-        aryty = signature.args[0]
-        ary = context.make_array(aryty)(context, builder, args[0])
-        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]])
-        return builder.atomic_rmw("add", ptr, args[2], "seq_cst")
-
-    return sig, codegen
 
 
 @njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")

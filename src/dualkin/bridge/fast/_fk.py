@@ -28,11 +28,10 @@ the other kinds build M_j and multiply.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import njit
 
 from ..._jit import _FM, SINCOS_LIMIT, prefer_wide_vectors, sincos
+from ..._jit import atomic_add as _atomic_add
 
 #: configurations per block (compile-time constant). Measured on panda, talos_full and
 #: tiago_dual (benchmarks/README.md): 256 is 1.5–2× faster than 64 (longer vector loops,
@@ -498,20 +497,6 @@ def _copy_out(Wb, out, a, m, rows, first):
             dst = out[k, r, a : a + m]
             for t in range(m):
                 dst[t] = src[t]
-
-
-@intrinsic
-def _atomic_add(typingctx, arr, idx, val):
-    """``old = arr[idx]; arr[idx] += val`` atomically (sequentially consistent); int64 arrays."""
-    sig = types.int64(arr, types.intp, types.int64)
-
-    def codegen(context, builder, signature, args):
-        aryty = signature.args[0]
-        ary = context.make_array(aryty)(context, builder, args[0])
-        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]])
-        return builder.atomic_rmw("add", ptr, args[2], "seq_cst")
-
-    return sig, codegen
 
 
 # column layout of PackedModel.ints / .reals (see pack.py)
