@@ -61,7 +61,7 @@ class EvenFunction:
         closed: Callable[[np.ndarray], np.ndarray],
         closed_derivative: Callable[[np.ndarray], np.ndarray],
         doc: str,
-        series_below: float = 1.0,
+        series_below: float = SERIES_BELOW,
     ):
         self.__name__ = name
         self.series_below = series_below

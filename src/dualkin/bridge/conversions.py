@@ -28,8 +28,6 @@ from ..quaternion import (
     DualQuaternion,
     check_orthogonal,
     check_unit,
-    dual_quaternion_from_dual_tensor,
-    dual_tensor_from_dual_quaternion,
     dual_tensor_from_matrix,
     matrix_from_dual_tensor,
 )
@@ -159,8 +157,3 @@ def dual_action_from_dual_tensor(R: DualTensor) -> np.ndarray:
 def _require_dual_vector(x, name):
     if not isinstance(x, DualVector):
         raise TypeError(f"{name} must be a DualVector, got {type(x).__name__}")
-
-
-# The tensor/quaternion round trip lives in the core; re-exported here for discoverability.
-dual_tensor_from_dual_quaternion = dual_tensor_from_dual_quaternion
-dual_quaternion_from_dual_tensor = dual_quaternion_from_dual_tensor
