@@ -179,6 +179,67 @@ def test_reused_output_arrays_are_overwritten():
     assert _rel(out[1], ref._node_twist) <= KERNEL_REFERENCE
 
 
+@pytest.mark.parametrize("name", ["all_joints", "talos"])
+@pytest.mark.parametrize("threads", [1, 2])
+def test_streamed_stores_give_the_same_results(monkeypatch, name, threads):
+    """Non-temporal row stores (aligned outputs) write exactly what ordinary stores write.
+
+    603 configurations: two full blocks and a partial one whose length is not a multiple
+    of the 8-element lines (the tail is stored normally); frames and twists included.
+    """
+    model, dm = _model(name)
+    Q, V = _inputs(model, 603, seed=21)
+    Qc = dm.check_configuration(Q)
+    monkeypatch.setattr(fast, "STREAM_MIN_BYTES", 0)
+    streamed = fast.empty_outputs(dm, 603, velocities=True, frames=True)
+    assert all(fast.streamable(a) for a in streamed)
+    for a in streamed:
+        a.fill(np.nan)
+    fast.run_kernel(dm, Qc, V, frames=True, out=streamed, threads=threads)
+    monkeypatch.setattr(fast, "STREAM_MIN_BYTES", 2**62)
+    plain = fast.run_kernel(dm, Qc, V, frames=True, threads=threads)
+    for a, b in zip(streamed, plain):
+        assert np.array_equal(a, b)
+    ref = reference(dm, Q, V)
+    assert _rel(streamed[0], ref._node_dq) <= KERNEL_REFERENCE
+    assert _rel(streamed[3], ref._frame_twist_ref_rows("local")) <= KERNEL_REFERENCE
+
+
+def test_output_arrays_of_any_stride_and_bad_ones(monkeypatch):
+    """Unaligned or strided outputs use ordinary stores; a wrong ``out`` is named."""
+    model, dm = _model("ur5")
+    Q, V = _inputs(model, 300, seed=22)
+    Qc = dm.check_configuration(Q)
+    nn = dm.n_nodes
+    monkeypatch.setattr(fast, "STREAM_MIN_BYTES", 0)
+    odd = (np.full((nn, 8, 301), np.nan)[:, :, 1:], np.full((6, nn, 300), np.nan).swapaxes(0, 1),
+           None, None)
+    assert not any(fast.streamable(a) for a in odd[:2])
+    fast.run_kernel(dm, Qc, V, out=odd)
+    ref = reference(dm, Q, V)
+    assert _rel(odd[0], ref._node_dq) <= KERNEL_REFERENCE
+    assert _rel(odd[1], ref._node_twist) <= KERNEL_REFERENCE
+    with pytest.raises(ValueError, match=r"out\[0\] \(node placements\).*shape \(7, 8, 300\)"):
+        fast.run_kernel(dm, Qc, out=(np.empty((nn, 8, 299)), None, None, None))
+    with pytest.raises(ValueError, match=r"out\[1\] \(node twists\).*contiguous last axis"):
+        fast.run_kernel(dm, Qc, V, out=(np.empty((nn, 8, 300)),
+                                        np.empty((nn, 6, 600))[:, :, ::2], None, None))
+    with pytest.raises(ValueError, match="float64"):
+        fast.run_kernel(dm, Qc, out=(np.empty((nn, 8, 300), dtype=np.float32), None, None,
+                                     None))
+
+
+def test_aligned_buffers():
+    a = fast.aligned_empty((3, 5, 13))
+    assert a.shape == (3, 5, 13) and a.dtype == np.float64 and fast.streamable(a)
+    assert a.ctypes.data % 64 == 0 and a.strides == (5 * 16 * 8, 16 * 8, 8)
+    assert fast.aligned_empty((2, 8, 16)).flags.c_contiguous
+    with pytest.raises(ValueError, match="shape"):
+        fast.aligned_empty((3, -1))
+    with pytest.raises(ValueError, match="max_bytes"):
+        fast.set_pool_bytes(-1)
+
+
 def test_import_dualkin_bridge_does_not_import_numba():
     code = (
         "import sys, dualkin, dualkin.bridge, dualkin.bridge.fast, dualkin.bridge.chunked,"
@@ -219,10 +280,9 @@ def test_result_pool_budget_and_switch_off():
         assert len({id(r._node_dq) for r in held}) == 3  # all alive: three arrays
         del held[1:]
         fast.set_pool_bytes(10 * 2**20)
-        unused = [a.nbytes for a in fast._POOL._items if sys.getrefcount(a) <= 3]
-        assert sum(unused) <= 10 * 2**20
+        assert fast.buffers.POOL.idle_bytes() <= 10 * 2**20
         fast.set_pool_bytes(0)
-        assert not [a for a in fast._POOL._items if sys.getrefcount(a) <= 3]
+        assert fast.buffers.POOL.idle_bytes() == 0
         r = fast.forward_kinematics(dm, Q, backend="numba")
         assert np.array_equal(r.placements.real, held[0].placements.real)
     finally:

@@ -26,18 +26,22 @@ elements that have one and recompute them with the numpy reference.
 from __future__ import annotations
 
 import numpy as np
+from llvmlite import ir
 from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
 __all__ = [
     "SINCOS_LIMIT",
+    "STREAM_ALIGN",
     "atan2_nonneg",
     "atomic_add",
     "fma",
     "prefer_wide_vectors",
     "sincos",
     "sincos_array",
+    "store_fence",
+    "stream_store8",
 ]
 
 #: fastmath flags of every kernel: only FMA contraction (a·b + c rounded once), never
@@ -197,5 +201,65 @@ def atomic_add(typingctx, arr, idx, val):
         ary = context.make_array(aryty)(context, builder, args[0])
         ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]])
         return builder.atomic_rmw("add", ptr, args[2], "seq_cst")
+
+    return sig, codegen
+
+
+#: bytes a :func:`stream_store8` destination must be aligned to (one cache line, one zmm)
+STREAM_ALIGN = 64
+
+
+@intrinsic
+def stream_store8(typingctx, arr, offset, v0, v1, v2, v3, v4, v5, v6, v7):
+    """Store v0…v7 at elements ``offset … offset + 7`` of ``arr``'s buffer, non-temporally.
+
+    One aligned 64-byte vector store with LLVM's ``!nontemporal`` hint (``vmovntpd`` on
+    x86-64): the line goes to memory through the write-combining buffers without being
+    read first (a normal store of a line that is not cached reads it: half the bandwidth)
+    and without evicting the cache. Measured here writing 640 B per configuration:
+    ≈ 20 GB/s per core whatever N, against 20 GB/s (N = 10⁴) down to 7 GB/s (N = 10⁶) for
+    ordinary stores, and 43 vs 12 GB/s with both cores at N = 10⁶.
+
+    ``offset`` counts float64 elements from ``arr``'s data pointer (any number of
+    dimensions: the caller computes it from the strides). The address must be
+    :data:`STREAM_ALIGN`-byte aligned — not checked here: the caller guarantees it — and
+    the stores are weakly ordered: call :func:`store_fence` before another thread may
+    read them.
+    """
+    sig = types.void(arr, types.intp, *(types.float64,) * 8)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = builder.gep(ary.data, [args[1]])
+        vty = ir.VectorType(ir.DoubleType(), 8)
+        vec = ir.Constant(vty, ir.Undefined)
+        for k in range(8):
+            vec = builder.insert_element(vec, args[2 + k], ir.Constant(ir.IntType(32), k))
+        store = builder.store(vec, builder.bitcast(ptr, vty.as_pointer()), align=STREAM_ALIGN)
+        store.set_metadata("nontemporal", builder.module.add_metadata([ir.Constant(ir.IntType(32), 1)]))
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def store_fence(typingctx):
+    """``sfence``: make this thread's non-temporal stores visible before later stores.
+
+    A no-op (a plain release fence) on CPUs other than x86-64.
+    """
+    sig = types.void()
+
+    def codegen(context, builder, signature, args):
+        import platform
+
+        if platform.machine().lower() in ("x86_64", "amd64"):
+            fnty = ir.FunctionType(ir.VoidType(), [])
+            fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.x86.sse.sfence")
+            builder.call(fn, [])
+        else:  # pragma: no cover - other architectures
+            builder.fence("release")
+        return context.get_dummy_value()
 
     return sig, codegen

@@ -226,12 +226,7 @@ def forward_kinematics_chunked(
     bufs = None
     if resolved == "numba":
         c = min(chunk_size, max(N, 1))
-        bufs = (
-            np.empty((dm.n_nodes, 8, c)),
-            np.empty((dm.n_nodes, 6, c)) if with_v else None,
-            np.empty((dm.nframes, 8, c)) if want_frames else None,
-            np.empty((dm.nframes, 6, c)) if (want_frames and with_v) else None,
-        )
+        bufs = fast.empty_outputs(dm, c, velocities=with_v, frames=want_frames)
     bar, callback = _progress_bar(progress, N)
     try:
         for a in range(0, N, chunk_size):
@@ -245,9 +240,6 @@ def forward_kinematics_chunked(
                 q2 = np.ascontiguousarray(qc, dtype=np.float64)
                 v2 = None if vc is None else np.ascontiguousarray(dm.check_velocity(vc))
                 view = tuple(None if x is None else x[..., :m] for x in bufs)
-                if m != bufs[0].shape[-1]:  # the last, shorter chunk: contiguous buffers
-                    view = tuple(None if x is None else np.empty(x.shape[:-1] + (m,))
-                                 for x in bufs)
                 node_dq, node_tw, frame_dq, frame_tw = fast.run_kernel(
                     dm, q2, v2, frames=want_frames, out=view
                 )

@@ -788,7 +788,9 @@ def _as_real(value, name: str, size: int, size_name: str, dm: DualModel) -> np.n
             f"{name} must have shape (*batch, {size}) ({size_name} = {size} for robot"
             f" '{dm.name}'), got shape {shape_text(arr.shape)}"
         )
-    if arr.size and not np.isfinite(arr).all():
+    # one reduction without a temporary decides the common case: the sum of finite values
+    # is finite unless it overflows, and only then (or for a NaN/inf) is every entry checked
+    if arr.size and not np.isfinite(np.add.reduce(arr, axis=None)) and not np.isfinite(arr).all():
         bad = tuple(np.argwhere(~np.isfinite(arr))[0].tolist())
         comp = bad[-1]
         who = _component_owner(dm, comp, name)

@@ -40,6 +40,7 @@ from ... import _parallel as _threads
 from ..._parallel import set_threads, threads
 from ..fk import KinematicsResult
 from ..fk import forward_kinematics as reference_forward_kinematics
+from .buffers import aligned_empty, empty_outputs, set_pool_bytes, streamable
 from .pack import PackedModel, packed
 
 __all__ = [
@@ -47,7 +48,10 @@ __all__ = [
     "BACKENDS",
     "FastKinematicsResult",
     "PackedModel",
+    "STREAM_MIN_BYTES",
+    "aligned_empty",
     "compare_with_reference",
+    "empty_outputs",
     "forward_kinematics",
     "numba_available",
     "packed",
@@ -55,6 +59,7 @@ __all__ = [
     "run_kernel",
     "set_pool_bytes",
     "set_threads",
+    "streamable",
     "threads",
     "warm_up",
 ]
@@ -166,9 +171,9 @@ def _prepare(dm, q, v, non_unit):
         v = dm.check_velocity(v)
         batch = np.broadcast_shapes(q.shape[:-1], v.shape[:-1])
         v = np.broadcast_to(v, batch + (dm.nv,))
+        q = np.broadcast_to(q, batch + (dm.nq,))
     else:
         batch = q.shape[:-1]
-    q = np.broadcast_to(q, batch + (dm.nq,))
     n = int(np.prod(batch, dtype=np.int64))
     q2 = np.ascontiguousarray(q.reshape(n, dm.nq))
     v2 = None if v is None else np.ascontiguousarray(v.reshape(n, dm.nv))
@@ -181,7 +186,9 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     Returns ``(node_dq, node_tw, frame_dq, frame_tw)`` in the reference's buffer layout
     (``(n_nodes, 8, n)``, ``(n_nodes, 6, n)``, ``(nframes, 8, n)``, ``(nframes, 6, n)``;
     None where not computed). ``out``: optional tuple of preallocated arrays of those
-    shapes (reused across calls by the chunked driver, :mod:`dualkin.bridge.chunked`).
+    shapes (reused across calls by the chunked driver, :mod:`dualkin.bridge.chunked`);
+    arrays from :func:`empty_outputs` (64-byte aligned rows) let the kernel stream its
+    stores to memory, which is faster for outputs beyond the caches (:mod:`.buffers`).
     ``threads``: threads to share the blocks with (default :func:`threads`, the CPUs of
     this process); batches of fewer than :data:`PARALLEL_MIN_BATCH` run on the caller
     only. Inputs are not checked here: use :func:`forward_kinematics`.
@@ -193,25 +200,24 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     nf = dm.nframes
     with_v = v2 is not None
     if out is None:
-        out = (
-            _POOL.empty((nn, 8, n)),
-            _POOL.empty((nn, 6, n)) if with_v else None,
-            _POOL.empty((nf, 8, n)) if frames else None,
-            _POOL.empty((nf, 6, n)) if (frames and with_v) else None,
-        )
+        out = empty_outputs(dm, n, velocities=with_v, frames=frames, pool=True)
     node_dq, node_tw, frame_dq, frame_tw = out
+    used = [a for a in out if a is not None]
+    stream = (sum(a.nbytes for a in used) >= STREAM_MIN_BYTES
+              and all(streamable(a) for a in used))
     nblocks = (n + fk.BLOCK - 1) // fk.BLOCK
     flags = np.empty(nblocks, dtype=np.int8)
     sync = np.zeros(2, dtype=np.int64)
+    wanted = (node_dq, node_tw if with_v else None, frame_dq if frames else None,
+              frame_tw if (frames and with_v) else None)
+    flats, layout = _flatten_outputs(wanted, (8, 6, 8, 6), (nn, nn, nf, nf), n)
     body = (
         q2,
         v2 if with_v else _EMPTY2,
         None,
         *pm.model_args(),
-        node_dq,
-        node_tw if with_v else _EMPTY3,
-        frame_dq if frames else _EMPTY3,
-        frame_tw if (frames and with_v) else _EMPTY3,
+        *flats,
+        layout,
         flags,
         sync,
     )
@@ -221,9 +227,9 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     scratch = _scratch(fk, dm, nthreads)
     head = body[:2]
     tail = body[3:]
-    caller = head + (_OPTS[(with_v, bool(frames), 1)],) + tail + (scratch[0],)
+    caller = head + (_OPTS[(with_v, bool(frames), 1, stream)],) + tail + (scratch[0],)
     if nthreads > 1:
-        helper = head + (_OPTS[(with_v, bool(frames), 0)],) + tail
+        helper = head + (_OPTS[(with_v, bool(frames), 0, stream)],) + tail
         _threads.run_shared(fk.fk_blocks, [helper + (w,) for w in scratch[1:]], caller,
                             nthreads)
     else:
@@ -236,77 +242,46 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
 #: batches below this run on the calling thread only (waking a helper costs more)
 PARALLEL_MIN_BATCH = 512
 
-_OPTS = {(a, b, c): np.array([a, b, c], dtype=np.int64)
-         for a in (False, True) for b in (False, True) for c in (0, 1)}
+#: outputs of at least this many bytes are written with streamed (non-temporal) stores
+#: when they are laid out for it (:mod:`dualkin.bridge.fast.buffers`); smaller ones stay
+#: in cache for whoever reads them next (the L2 of this machine is 2 MB per core)
+STREAM_MIN_BYTES = 2 * 2**20
+
+_OPTS = {(a, b, c, d): np.array([a, b, c, d], dtype=np.int64)
+         for a in (False, True) for b in (False, True) for c in (0, 1) for d in (False, True)}
 _EMPTY2 = np.empty((0, 0))
-_EMPTY3 = np.empty((0, 0, 0))
+_EMPTY1 = np.empty(0)
+_OUT_NAMES = ("node placements", "node twists", "frame placements", "frame twists")
 
 
-class _BufferPool:
-    """Result arrays of the last calls, handed out again once nothing refers to them.
+def _flatten_outputs(arrays, comps, objects, n):
+    """1-d views of the output arrays for the kernel and their element strides.
 
-    A fresh multi-megabyte array costs the OS a page fault and zeroing per 4 kB page,
-    which at these speeds is as much as the kernel's own work (panda, N = 10⁴: 197 vs
-    91 ns per configuration, benchmarks/README.md); glibc maps each such allocation anew.
-    The pool keeps references to the arrays it handed out (at most ``max_bytes`` in all)
-    and reuses one only when its reference count shows that no result, view or other
-    object holds it any more (CPython: every numpy view keeps its base alive), so a result
-    the caller still has is never overwritten. ``set_pool_bytes(0)`` disables it.
+    Each array must be float64 ``(objects, comps, n)`` with a contiguous last axis (any
+    other strides); returns the four flat views (empty where None) and the int64
+    ``layout [s0, s1]×4`` that :func:`dualkin.bridge.fast._fk.fk_blocks` indexes them by.
     """
-
-    def __init__(self, max_bytes: int = 512 * 2**20):
-        self.max_bytes = max_bytes
-        self._items: list = []
-
-    def empty(self, shape) -> np.ndarray:
-        import sys
-
-        shape = tuple(int(x) for x in shape)
-        nbytes = 8 * int(np.prod(shape, dtype=np.int64))
-        if self.max_bytes <= 0 or nbytes < 2**20 or nbytes > self.max_bytes:
-            return np.empty(shape)
-        items = self._items
-        for k in range(len(items)):  # (not enumerate: its reused tuple holds a reference)
-            arr = items[k]
-            # 3 = the list, this variable, getrefcount's argument: nothing else holds it
-            if arr.shape == shape and sys.getrefcount(arr) <= 3:
-                items.append(items.pop(k))  # most recently used last
-                return arr
-        arr = np.empty(shape)
-        self._items.append(arr)
-        total = sum(a.nbytes for a in self._items)
-        k = 0
-        while total > self.max_bytes and k < len(self._items):
-            old = self._items[k]
-            if sys.getrefcount(old) <= 3 and old is not arr:
-                total -= old.nbytes
-                del self._items[k]
-            else:
-                k += 1
-        if total > self.max_bytes:  # everything is in use: stop tracking the new one
-            self._items = [a for a in self._items if a is not arr]
-        return arr
-
-
-_POOL = _BufferPool()
-
-
-def set_pool_bytes(max_bytes: int) -> None:
-    """Memory the result-array pool may keep (default 512 MB; 0 turns it off).
-
-    Arrays beyond the new budget that no result uses any more are released at once.
-    """
-    import sys
-
-    _POOL.max_bytes = int(max_bytes)
-    keep, total = [], 0
-    for a in reversed(_POOL._items):  # most recently used first
-        if total + a.nbytes <= _POOL.max_bytes:
-            keep.append(a)
-            total += a.nbytes
-        elif sys.getrefcount(a) > 3:  # in use: tracked until its result is dropped
-            keep.append(a)
-    _POOL._items = keep[::-1]
+    flats = []
+    layout = np.zeros(8, dtype=np.int64)
+    for k, arr in enumerate(arrays):
+        if arr is None:
+            flats.append(_EMPTY1)
+            continue
+        shape = (objects[k], comps[k], n)
+        if (not isinstance(arr, np.ndarray) or arr.dtype != np.float64 or arr.shape != shape
+                or not arr.flags.writeable or arr.strides[2] != 8
+                or min(arr.strides) < 0 or arr.strides[0] % 8 or arr.strides[1] % 8):
+            got = (f"{type(arr).__name__} {getattr(arr, 'dtype', '')} "
+                   f"{getattr(arr, 'shape', '')} strides {getattr(arr, 'strides', '')}")
+            raise ValueError(
+                f"out[{k}] ({_OUT_NAMES[k]}) must be a writeable float64 array of shape "
+                f"{shape} with a contiguous last axis, got {got}"
+            )
+        s0, s1 = arr.strides[0] // 8, arr.strides[1] // 8
+        span = (shape[0] - 1) * s0 + (shape[1] - 1) * s1 + n if n else 0
+        flats.append(np.lib.stride_tricks.as_strided(arr, shape=(span,), strides=(8,)))
+        layout[2 * k : 2 * k + 2] = s0, s1
+    return flats, layout
 
 
 _SCRATCH = weakref.WeakKeyDictionary()
@@ -419,9 +394,11 @@ def _warm_fk(fk) -> None:
     F = np.zeros((nf, 8))
     F[:, 0] = 1.0
     model = (ints, reals, np.full(nq, np.inf), np.zeros(nf, dtype=np.int64), F)
-    fk.fk_blocks(np.zeros((1, nq)), np.zeros((1, nv)), np.array([1, 1, 1], dtype=np.int64),
-                 *model, np.empty((nn, 8, 1)), np.empty((nn, 6, 1)), np.empty((nf, 8, 1)),
-                 np.empty((nf, 6, 1)), np.empty(1, dtype=np.int8),
+    outs = (np.empty((nn, 8, 1)), np.empty((nn, 6, 1)), np.empty((nf, 8, 1)),
+            np.empty((nf, 6, 1)))
+    flats, layout = _flatten_outputs(outs, (8, 6, 8, 6), (nn, nn, nf, nf), 1)
+    fk.fk_blocks(np.zeros((1, nq)), np.zeros((1, nv)), np.array([1, 1, 1, 0], dtype=np.int64),
+                 *model, *flats, layout, np.empty(1, dtype=np.int8),
                  np.zeros(2, dtype=np.int64), np.empty(fk.scratch_size(nq, nv, nn, nf)))  # fmt: skip
 
 

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..._jit import _FM, SINCOS_LIMIT, prefer_wide_vectors, sincos
+from ..._jit import _FM, SINCOS_LIMIT, prefer_wide_vectors, sincos, store_fence, stream_store8
 from ..._jit import atomic_add as _atomic_add
 
 #: configurations per block (compile-time constant). Measured on panda, talos_full and
@@ -477,26 +477,47 @@ def _frame(W, FW, f, node, F, m, with_v):
 
 
 @njit(cache=True, fastmath=_FM, error_model="numpy")
-def _copy_rows(Wb, out, k, a, m, rows, first):
-    """out[k, r, a:a+m] = block rows ``first + r`` of object k (node or frame)."""
+def _copy_rows(Wb, out, s0, s1, k, a, m, rows, first):
+    """Rows ``first … first + rows − 1`` of block object k (node or frame) into ``out``.
+
+    ``out`` is an output array flattened to 1-d with its element strides ``s0`` (object)
+    and ``s1`` (component): element (k, r, a + t) sits at ``k·s0 + r·s1 + a + t``.
+    """
     prefer_wide_vectors()
     for r in range(rows):
         src = Wb[(_ROWS * k + first + r) * BLOCK : (_ROWS * k + first + r) * BLOCK + m]
-        dst = out[k, r, a : a + m]
+        off = k * s0 + r * s1 + a
+        dst = out[off : off + m]
         for t in range(m):
             dst[t] = src[t]
 
 
 @njit(cache=True, fastmath=_FM, error_model="numpy")
-def _copy_out(Wb, out, a, m, rows, first):
-    """out[k, r, a:a+m] = block rows ``first + r`` of every object k (node or frame)."""
-    prefer_wide_vectors()
-    for k in range(out.shape[0]):
-        for r in range(rows):
-            src = Wb[(_ROWS * k + first + r) * BLOCK : (_ROWS * k + first + r) * BLOCK + m]
-            dst = out[k, r, a : a + m]
-            for t in range(m):
-                dst[t] = src[t]
+def _stream_rows(Wb, out, s0, s1, k, a, m, rows, first):
+    """:func:`_copy_rows` with non-temporal stores (:func:`dualkin._jit.stream_store8`).
+
+    The caller guarantees that ``out``'s data pointer and ``8·s0``, ``8·s1`` are multiples
+    of 64 bytes (and ``a`` of 8), so that every group of 8 elements from ``a`` is one
+    aligned cache line; the last ``m mod 8`` elements are stored normally.
+    """
+    m8 = m - m % 8
+    for r in range(rows):
+        src = Wb[(_ROWS * k + first + r) * BLOCK : (_ROWS * k + first + r) * BLOCK + m]
+        off = k * s0 + r * s1 + a
+        for t in range(0, m8, 8):
+            stream_store8(out, off + t, src[t], src[t + 1], src[t + 2], src[t + 3], src[t + 4],
+                          src[t + 5], src[t + 6], src[t + 7])
+        for t in range(m8, m):
+            out[off + t] = src[t]
+
+
+@njit(cache=True, fastmath=_FM, error_model="numpy")
+def _put_rows(Wb, out, s0, s1, k, a, m, rows, first, stream):
+    """out[k, r, a:a+m] = block rows ``first + r`` of object k, streamed when allowed."""
+    if stream:
+        _stream_rows(Wb, out, s0, s1, k, a, m, rows, first)
+    else:
+        _copy_rows(Wb, out, s0, s1, k, a, m, rows, first)
 
 
 # column layout of PackedModel.ints / .reals (see pack.py)
@@ -506,16 +527,19 @@ R_P, R_L1, R_SCALE, R_OFFSET, R_PITCH, R_VECS, R_SCREW = 0, 8, 16, 17, 18, 19, 2
 
 @njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
 def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw, out_f,
-              out_ft, flags, sync, scratch):
+              out_ft, layout, flags, sync, scratch):
     """Batched FK of the packed model over q ``(n, nq)`` (and v ``(n, nv)``), block by block.
 
-    ``opts`` int64 ``[with_v, with_frames, wait]``. Blocks of :data:`BLOCK` configurations
+    ``opts`` int64 ``[with_v, with_frames, wait, stream]`` (``stream``: every output array
+    is 64-byte aligned in its object and component strides, see :func:`_stream_rows`). Blocks of :data:`BLOCK` configurations
     are claimed from the shared counter ``sync[0]`` (atomic), so that any number of
     threads can run this function on the same arrays at once, each taking blocks until
     none is left (work sharing with no scheduler: a thread that starts late just takes
     fewer blocks); ``sync[1]`` counts finished blocks and with ``wait`` the caller spins
     until every block is done. Writes ``out_dq[i, :, k]`` (node i, 8 components),
-    ``out_tw[i, :, k]`` (ω, v) with v, per frame ``out_f``/``out_ft`` with frames, and
+    ``out_tw[i, :, k]`` (ω, v) with v, per frame ``out_f``/``out_ft`` with frames — each
+    passed flattened to 1-d, its (object, component) element strides in ``layout`` int64
+    ``[dq₀, dq₁, tw₀, tw₁, f₀, f₁, ft₀, ft₁]`` — and
     ``flags[b] = 1`` for a block holding an angle beyond ``row_limit`` (the caller
     recomputes those configurations with the numpy reference). ``scratch``: this thread's
     work array of at least :func:`scratch_size` doubles (not shared between threads).
@@ -527,6 +551,9 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw,
     nf = frame_node.shape[0]
     with_v = opts[0] != 0
     with_frames = opts[1] != 0
+    stream = opts[3] != 0
+    L = (layout[0], layout[1], layout[2], layout[3], layout[4], layout[5], layout[6],
+         layout[7])
     nblocks = (n + BLOCK - 1) // BLOCK
     kind = ints[:, I_KIND]
     parent = ints[:, I_PARENT]
@@ -573,24 +600,26 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw,
                 for t in range(m):
                     row[t] = va[t, j]
         flags[blk] = bad
-        _copy_rows(W, out_dq, 0, a, m, 8, 0)
+        _put_rows(W, out_dq, L[0], L[1], 0, a, m, 8, 0, stream)
         if with_v:
-            _copy_rows(W, out_tw, 0, a, m, 6, 8)
+            _put_rows(W, out_tw, L[2], L[3], 0, a, m, 6, 8, stream)
         for i in range(1, nn):
             _node(W, QV, AS, i, parent[i], kind[i], mode[i], iq[i], ivr[i], P, L1,
                   reals[i, R_SCALE], reals[i, R_OFFSET], reals[i, R_PITCH], vecs, screw, m,
                   with_v)
             # copied out while the node's rows are still in L1 (a block's W of a large
             # robot does not fit in L2: 102 nodes × 14 rows × 256 × 8 B = 2.9 MB)
-            _copy_rows(W, out_dq, i, a, m, 8, 0)
+            _put_rows(W, out_dq, L[0], L[1], i, a, m, 8, 0, stream)
             if with_v:
-                _copy_rows(W, out_tw, i, a, m, 6, 8)
+                _put_rows(W, out_tw, L[2], L[3], i, a, m, 6, 8, stream)
         if with_frames:
             for f in range(nf):
                 _frame(W, FW, f, frame_node[f], F, m, with_v)
-            _copy_out(FW, out_f, a, m, 8, 0)
-            if with_v:
-                _copy_out(FW, out_ft, a, m, 6, 8)
+                _put_rows(FW, out_f, L[4], L[5], f, a, m, 8, 0, stream)
+                if with_v:
+                    _put_rows(FW, out_ft, L[6], L[7], f, a, m, 6, 8, stream)
+        if stream:
+            store_fence()  # the block's streamed lines reach memory before it counts as done
         _atomic_add(sync, 1, 1)
     if opts[2] != 0:
         while _atomic_add(sync, 1, 0) < nblocks:

@@ -82,7 +82,7 @@ def fk_rows(robots=BENCH_ROBOTS, sizes=(1, 10, 100, 1000, 10_000, 100_000, 1_000
     import pinocchio as pin
 
     from ...robots import random_configurations, random_velocities
-    from . import forward_kinematics, run_kernel, warm_up
+    from . import empty_outputs, forward_kinematics, run_kernel, warm_up
 
     warm_up()
     rows = []
@@ -95,9 +95,8 @@ def fk_rows(robots=BENCH_ROBOTS, sizes=(1, 10, 100, 1000, 10_000, 100_000, 1_000
             npin = min(n, pin_cap)
             Qp, Vp = Q[:npin], V[:npin]
             Qc = dm.check_configuration(Q)
-            nn = dm.n_nodes
-            out_q = (np.empty((nn, 8, n)), None, None, None)
-            out_v = (np.empty((nn, 8, n)), np.empty((nn, 6, n)), None, None)
+            out_q = empty_outputs(dm, n)
+            out_v = empty_outputs(dm, n, velocities=True)
 
             def pin_q(Qp=Qp, model=model, data=data):
                 for q in Qp:
@@ -154,7 +153,7 @@ def joint_scaling_rows(ks=(1, 2, 5, 10, 20, 50, 100, 200), n: int = 20_000, roun
     """
     from ...robots import random_configurations, random_velocities
     from ..model import DualModel
-    from . import run_kernel, warm_up
+    from . import empty_outputs, run_kernel, warm_up
 
     warm_up()
     models = [(f"chain{k}", chain_model(k)) for k in ks]
@@ -165,9 +164,8 @@ def joint_scaling_rows(ks=(1, 2, 5, 10, 20, 50, 100, 200), n: int = 20_000, roun
         dm = DualModel(model, name)
         Q = dm.check_configuration(random_configurations(model, n, rng=0))
         V = random_velocities(model, n, rng=1)
-        nn = dm.n_nodes
-        oq = (np.empty((nn, 8, n)), None, None, None)
-        ov = (np.empty((nn, 8, n)), np.empty((nn, 6, n)), None, None)
+        oq = empty_outputs(dm, n)
+        ov = empty_outputs(dm, n, velocities=True)
         best = interleaved(
             {
                 "q": lambda Q=Q, o=oq, dm=dm: run_kernel(dm, Q, out=o, threads=threads),
