@@ -279,6 +279,7 @@ def test_result_pool_budget_and_switch_off():
         held = [fast.forward_kinematics(dm, Q, backend="numba") for _ in range(3)]
         assert len({id(r._node_dq) for r in held}) == 3  # all alive: three arrays
         del held[1:]
+        assert fast.buffers.POOL.idle_bytes() >= held[0]._node_dq.nbytes  # a dropped one
         fast.set_pool_bytes(10 * 2**20)
         assert fast.buffers.POOL.idle_bytes() <= 10 * 2**20
         fast.set_pool_bytes(0)

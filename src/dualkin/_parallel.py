@@ -51,11 +51,14 @@ def set_threads(n: int | None) -> None:
 
 def _worker(jobs: queue.Queue) -> None:
     while True:
-        fn, args = jobs.get()
+        job = jobs.get()
         try:
-            fn(*args)
+            job[0](*job[1])
         except Exception:  # noqa: BLE001 - the caller computes every block it can claim
             pass
+        # drop the job's arguments now, not when the next job arrives: they hold the
+        # call's output arrays, which the result pool may reuse only once nothing does
+        del job
 
 
 def _ensure(nhelpers: int) -> list[queue.Queue]:

@@ -109,7 +109,7 @@ class BufferPool:
             return aligned_empty(shape)
         items = self._items
         for k in range(len(items)):  # (not enumerate: its reused tuple holds a reference)
-            if items[k][0] == shape and self._idle(items[k][1]):
+            if items[k][0] == shape and self._idle(k):
                 items.append(items.pop(k))
                 return _view(items[-1][1], shape)
         owner = _owner(shape)
@@ -117,23 +117,22 @@ class BufferPool:
         self._trim(keep=owner)
         return _view(owner, shape)
 
-    @staticmethod
-    def _idle(owner) -> bool:
-        # 3 = the pool's tuple, the caller's variable, getrefcount's argument
-        return sys.getrefcount(owner) <= 3
+    def _idle(self, k: int) -> bool:
+        """Whether the k-th buffer is referred to by nothing but the pool."""
+        # 2 = the pool's (shape, owner) tuple and getrefcount's own argument
+        return sys.getrefcount(self._items[k][1]) <= 2
 
     def idle_bytes(self) -> int:
         """Bytes held by the pool that no array uses."""
-        return sum(o.nbytes for _, o in self._items if self._idle(o))
+        return sum(self._items[k][1].nbytes for k in range(len(self._items)) if self._idle(k))
 
     def _trim(self, keep=None) -> None:
         """Drop idle buffers, least recently used first, until the budget holds."""
         total = sum(o.nbytes for _, o in self._items)
         k = 0
         while total > self.max_bytes and k < len(self._items):
-            owner = self._items[k][1]
-            if owner is not keep and self._idle(owner):
-                total -= owner.nbytes
+            if self._items[k][1] is not keep and self._idle(k):
+                total -= self._items[k][1].nbytes
                 del self._items[k]
             else:
                 k += 1
