@@ -167,6 +167,23 @@ def test_huge_angles_fall_back_to_the_reference():
     assert _rel(node_tw, ref._node_twist) <= KERNEL_REFERENCE
 
 
+def test_nan_and_inf_inputs_are_reported_by_the_kernel_path():
+    """The fast path leaves the NaN/inf scan to the kernel; the error still names the entry."""
+    model, dm = _model("talos")
+    Q, V = _inputs(model, 700, seed=5)
+    Qb = Q.reshape(7, 100, -1).copy()
+    Qb[3, 17, 9] = np.nan  # batch element 317: the second block of 256
+    with pytest.raises(ValueError, match=r"q must be finite, but q\[3, 17, 9\] = nan"):
+        fast.forward_kinematics(dm, Qb, backend="numba")
+    Vb = V.copy()
+    Vb[650, 2] = -np.inf  # the last, partial block
+    with pytest.raises(ValueError, match=r"v must be finite, but v\[650, 2\] = -inf"):
+        fast.forward_kinematics(dm, Q, Vb, backend="numba")
+    Q[5, 0] = np.inf  # the first block: angles beyond the limit go to the reference, inf not
+    with pytest.raises(ValueError, match="q must be finite"):
+        fast.forward_kinematics(dm, Q, V, backend="numba")
+
+
 def test_reused_output_arrays_are_overwritten():
     model, dm = _model("panda")
     Q, V = _inputs(model, 200, seed=4)

@@ -610,7 +610,7 @@ class DualModel:
         return _lookup(frame, self.frame_names, "frame", self.name)
 
     # --- input checks -----------------------------------------------------------------------
-    def check_configuration(self, q, non_unit: str = "warn") -> np.ndarray:
+    def check_configuration(self, q, non_unit: str = "warn", *, finite: bool = True) -> np.ndarray:
         """q as float64 ``(*batch, nq)`` with unit blocks projected, or a clear error.
 
         Wrong length or dtype (bool, complex, strings, objects), NaN or inf raise
@@ -621,10 +621,13 @@ class DualModel:
         :class:`NonUnitConfigurationWarning` and ``non_unit="raise"`` raises ``ValueError``.
         A zero block always raises. (Pinocchio itself uses such blocks unnormalised, which
         gives non-rigid placements.)
+
+        ``finite=False`` skips the NaN/inf scan (for callers that detect non-finite entries
+        themselves, as the compiled kernel does, and then call this again to report them).
         """
         if non_unit not in ("warn", "raise"):
             raise ValueError(f"non_unit must be 'warn' or 'raise', got {non_unit!r}")
-        q = _as_real(q, "q", self.nq, "nq", self)
+        q = _as_real(q, "q", self.nq, "nq", self, finite)
         if not self.unit_blocks:
             return q
         q = q.copy()
@@ -657,9 +660,12 @@ class DualModel:
             q[..., start : start + length] = block / norm[..., None]
         return q
 
-    def check_velocity(self, v) -> np.ndarray:
-        """v as float64 ``(*batch, nv)``, or a clear error naming nv and the robot."""
-        return _as_real(v, "v", self.nv, "nv", self)
+    def check_velocity(self, v, *, finite: bool = True) -> np.ndarray:
+        """v as float64 ``(*batch, nv)``, or a clear error naming nv and the robot.
+
+        ``finite=False`` skips the NaN/inf scan (see :meth:`check_configuration`).
+        """
+        return _as_real(v, "v", self.nv, "nv", self, finite)
 
     # --- computation ------------------------------------------------------------------------
     def forward_kinematics(
@@ -775,7 +781,8 @@ def _lookup(key, names, what: str, robot: str) -> int:
     raise TypeError(f"{what} must be a name or an index, got {type(key).__name__}")
 
 
-def _as_real(value, name: str, size: int, size_name: str, dm: DualModel) -> np.ndarray:
+def _as_real(value, name: str, size: int, size_name: str, dm: DualModel,
+             finite: bool = True) -> np.ndarray:
     arr = np.asarray(value)
     if arr.dtype == object or arr.dtype.kind not in "iuf":
         raise TypeError(
@@ -790,12 +797,13 @@ def _as_real(value, name: str, size: int, size_name: str, dm: DualModel) -> np.n
         )
     # one reduction without a temporary decides the common case: the sum of finite values
     # is finite unless it overflows, and only then (or for a NaN/inf) is every entry checked
-    if arr.size and not np.isfinite(np.add.reduce(arr, axis=None)) and not np.isfinite(arr).all():
+    if (finite and arr.size and not np.isfinite(np.add.reduce(arr, axis=None))
+            and not np.isfinite(arr).all()):
         bad = tuple(np.argwhere(~np.isfinite(arr))[0].tolist())
         comp = bad[-1]
         who = _component_owner(dm, comp, name)
         raise ValueError(
-            f"{name} must be finite, but {name}{list(bad)} = {arr[bad]!r}{who} (robot '{dm.name}')"
+            f"{name} must be finite, but {name}{list(bad)} = {float(arr[bad])!r}{who} (robot '{dm.name}')"
         )
     return arr
 

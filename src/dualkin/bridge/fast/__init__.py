@@ -164,11 +164,15 @@ class FastKinematicsResult(KinematicsResult):
         return super()._frame_twist_ref_rows(ref)
 
 
-def _prepare(dm, q, v, non_unit):
-    """Checked, broadcast, C-contiguous ``(n, nq)`` / ``(n, nv)`` arrays and the batch shape."""
-    q = dm.check_configuration(q, non_unit)
+def _prepare(dm, q, v, non_unit, finite=True):
+    """Checked, broadcast, C-contiguous ``(n, nq)`` / ``(n, nv)`` arrays and the batch shape.
+
+    ``finite=False`` leaves the NaN/inf scan to the kernel (:func:`run_kernel` raises
+    :class:`_NonFinite` and the caller reports the entry with the full check).
+    """
+    q = dm.check_configuration(q, non_unit, finite=finite)
     if v is not None:
-        v = dm.check_velocity(v)
+        v = dm.check_velocity(v, finite=finite)
         batch = np.broadcast_shapes(q.shape[:-1], v.shape[:-1])
         v = np.broadcast_to(v, batch + (dm.nv,))
         q = np.broadcast_to(q, batch + (dm.nq,))
@@ -237,6 +241,10 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     if flags.any():
         _recompute_flagged(dm, q2, v2, flags, fk.BLOCK, node_dq, node_tw, frame_dq, frame_tw)
     return node_dq, node_tw, frame_dq, frame_tw
+
+
+class _NonFinite(ValueError):
+    """q or v holds NaN or inf (found by the kernel); the caller reports where."""
 
 
 #: batches below this run on the calling thread only (waking a helper costs more)
@@ -330,6 +338,8 @@ def _recompute_flagged(dm, q2, v2, flags, block, node_dq, node_tw, frame_dq, fra
     rows = np.concatenate(
         [np.arange(b * block, min((b + 1) * block, n)) for b in np.flatnonzero(flags)]
     )
+    if not np.isfinite(q2[rows]).all() or (v2 is not None and not np.isfinite(v2[rows]).all()):
+        raise _NonFinite("q or v holds NaN or inf")
     ref = reference_forward_kinematics(dm, q2[rows], None if v2 is None else v2[rows])
     node_dq[:, :, rows] = ref._node_dq
     if node_tw is not None:
@@ -338,6 +348,17 @@ def _recompute_flagged(dm, q2, v2, flags, block, node_dq, node_tw, frame_dq, fra
         frame_dq[:, :, rows] = ref._frame_rows()
     if frame_tw is not None:
         frame_tw[:, :, rows] = ref._frame_twist_ref_rows("local")
+
+
+def _batch_size(dm, q, v) -> int:
+    """Number of batch elements of (q, v) after broadcasting (shapes only, no checks)."""
+    sq = np.shape(q)[:-1]
+    if v is None:
+        return int(np.prod(sq, dtype=np.int64))
+    try:
+        return int(np.prod(np.broadcast_shapes(sq, np.shape(v)[:-1]), dtype=np.int64))
+    except ValueError:
+        return int(np.prod(sq, dtype=np.int64))  # the checks will report it
 
 
 def forward_kinematics(
@@ -360,10 +381,17 @@ def forward_kinematics(
         from the kernel) — ``placements`` batch ``(*batch, njoints)`` == ``data.oMi``,
         ``twists`` == ``data.v``, ``frame_placements`` == ``data.oMf``.
     """
-    q, v, q2, v2, batch, n = _prepare(dm, q, v, non_unit)
-    if resolve_backend(backend, n) == "numpy":
+    if resolve_backend(backend, _batch_size(dm, q, v)) == "numpy":
         return reference_forward_kinematics(dm, q, v, non_unit=non_unit)
-    node_dq, node_tw, frame_dq, frame_tw = run_kernel(dm, q2, v2, frames=frames)
+    # NaN/inf are found by the kernel's scan of its input (a separate pass here cost 10 %)
+    q, v, q2, v2, batch, n = _prepare(dm, q, v, non_unit, finite=False)
+    try:
+        node_dq, node_tw, frame_dq, frame_tw = run_kernel(dm, q2, v2, frames=frames)
+    except _NonFinite:
+        dm.check_configuration(q, non_unit)  # raises, naming the entry
+        if v is not None:
+            dm.check_velocity(v)
+        raise
     return FastKinematicsResult(dm, batch, q, v, node_dq, node_tw, q2, frame_dq, frame_tw)
 
 

@@ -41,6 +41,9 @@ BLOCK = 256
 
 _ROWS = 14
 
+#: the largest finite float64 (|x| beyond it: inf or NaN)
+_FINITE_MAX = 1.7976931348623157e308
+
 # node kinds: same codes as dualkin.bridge.model.JointKind
 K_FIXED = 0
 K_REVOLUTE = 1
@@ -540,8 +543,9 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw,
     ``out_tw[i, :, k]`` (ω, v) with v, per frame ``out_f``/``out_ft`` with frames — each
     passed flattened to 1-d, its (object, component) element strides in ``layout`` int64
     ``[dq₀, dq₁, tw₀, tw₁, f₀, f₁, ft₀, ft₁]`` — and
-    ``flags[b] = 1`` for a block holding an angle beyond ``row_limit`` (the caller
-    recomputes those configurations with the numpy reference). ``scratch``: this thread's
+    ``flags[b] = 1`` for a block holding an angle beyond ``row_limit`` or a NaN or infinite
+    entry of q or v (the caller checks those configurations and recomputes them with the
+    numpy reference). ``scratch``: this thread's
     work array of at least :func:`scratch_size` doubles (not shared between threads).
     """
     prefer_wide_vectors()
@@ -586,19 +590,22 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw,
             row = QV[j * BLOCK : (j + 1) * BLOCK]
             for t in range(m):
                 row[t] = qa[t, j]
+        # flag the block if an entry is beyond its row's limit, or NaN or infinite (the
+        # caller then finds the culprit: it checks inputs only when a block is flagged)
         bad = 0
         for j in range(nq):
-            lim = row_limit[j]
-            if lim < np.inf:
-                row = QV[j * BLOCK : (j + 1) * BLOCK]
-                for t in range(m):
-                    bad |= 1 if abs(row[t]) > lim else 0
+            lim = min(row_limit[j], _FINITE_MAX)
+            row = QV[j * BLOCK : (j + 1) * BLOCK]
+            for t in range(m):
+                bad |= 0 if abs(row[t]) <= lim else 1
         if with_v:
             va = v[a : a + m]
             for j in range(nv):
                 row = QV[(nq + j) * BLOCK : (nq + j + 1) * BLOCK]
                 for t in range(m):
                     row[t] = va[t, j]
+                for t in range(m):
+                    bad |= 0 if abs(row[t]) <= _FINITE_MAX else 1
         flags[blk] = bad
         _put_rows(W, out_dq, L[0], L[1], 0, a, m, 8, 0, stream)
         if with_v:
