@@ -414,10 +414,10 @@ def _warm_fk(fk) -> None:
     from ..model import JointKind
 
     nn, nf, nq, nv = 2, 1, 1, 1
-    ints = np.zeros((nn, 5), dtype=np.int64)
+    ints = np.zeros((nn, 6), dtype=np.int64)
     ints[1, 0] = JointKind.REVOLUTE
     ints[1, 4] = 1
-    reals = np.zeros((nn, 34))
+    reals = np.zeros((nn, 56))
     reals[:, 0] = 1.0
     F = np.zeros((nf, 8))
     F[:, 0] = 1.0

@@ -132,6 +132,13 @@ def _tuple8(a, k):
     return (a[k, 0], a[k, 1], a[k, 2], a[k, 3], a[k, 4], a[k, 5], a[k, 6], a[k, 7])
 
 
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+def _tuple21(a, k):
+    return (a[k, 0], a[k, 1], a[k, 2], a[k, 3], a[k, 4], a[k, 5], a[k, 6], a[k, 7], a[k, 8],
+            a[k, 9], a[k, 10], a[k, 11], a[k, 12], a[k, 13], a[k, 14], a[k, 15], a[k, 16],
+            a[k, 17], a[k, 18], a[k, 19], a[k, 20])
+
+
 # How the loops over t are written, so that LLVM vectorises them (checked with
 # -pass-remarks=loop-vectorize on numba 0.68 / LLVM 20):
 # * no array is passed to another function inside a loop (numba reference-counts it there);
@@ -228,6 +235,104 @@ def _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m):
         Wi[3 * BLOCK + t] = T[3] + w[3] * vq
         Wi[4 * BLOCK + t] = T[4] + w[4] * vq
         Wi[5 * BLOCK + t] = T[5] + w[5] * vq
+
+
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+def _ad_inv_const(G, w0, w1, w2, u0, u1, u2):
+    """Δ(P)ᵀ (ω + εv) of the constant placement P from its packed 3×3 blocks.
+
+    ``G`` = (Rᵀ row-major (9), C = −Rᵀ p̂ row-major (9)): (Rᵀω, Rᵀv + Cω).
+    """
+    o0 = G[0] * w0 + G[1] * w1 + G[2] * w2
+    o1 = G[3] * w0 + G[4] * w1 + G[5] * w2
+    o2 = G[6] * w0 + G[7] * w1 + G[8] * w2
+    l0 = G[0] * u0 + G[1] * u1 + G[2] * u2 + G[9] * w0 + G[10] * w1 + G[11] * w2
+    l1 = G[3] * u0 + G[4] * u1 + G[5] * u2 + G[12] * w0 + G[13] * w1 + G[14] * w2
+    l2 = G[6] * u0 + G[7] * u1 + G[8] * u2 + G[15] * w0 + G[16] * w1 + G[17] * w2
+    return o0, o1, o2, l0, l1, l2
+
+
+@njit(cache=True, fastmath=_FM, error_model="numpy")
+def _twist_revolute(W, QV, CS, i, p, ivr, G, ax, sg, w, m):
+    """vᵢ = Δ(M(θ))ᵀ Δ(P)ᵀ v_p + screw · q̇ of a revolute node (A = P ⊗ M(θ)).
+
+    M(θ) is a rotation by θ about the node's unit axis **u**, so Δ(M)ᵀ rotates both parts
+    of the twist by −θ: R_u(θ)ᵀx = c x − s (**u** × x) + (1 − c)(**u**·x) **u** with
+    (c, s) = (cos θ, sin θ) from the half-angle rows of CS. ``ax`` 1, 2, 3 for **u** = ±e_x,
+    ±e_y, ±e_z (``sg`` the sign; 4 multiply-adds per vector), 0 for any other axis (in
+    ``w[0:3]``/``|w|``: the general formula). 30 % fewer operations than
+    :func:`_twist_one_dof` (which rebuilds A and the rotation of its quaternion).
+    """
+    prefer_wide_vectors()
+    Wp = W[(_ROWS * p + 8) * BLOCK : _ROWS * (p + 1) * BLOCK]
+    Wi = W[(_ROWS * i + 8) * BLOCK : _ROWS * (i + 1) * BLOCK]
+    V = QV[ivr * BLOCK : (ivr + 1) * BLOCK]
+    C0 = CS[:BLOCK]
+    C1 = CS[BLOCK : 2 * BLOCK]
+    if ax == 3:
+        for t in range(m):
+            ch = C0[t]
+            sh = C1[t]
+            c = ch * ch - sh * sh
+            sn = sg * 2.0 * ch * sh
+            T = _ad_inv_const(G, Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t],
+                              Wp[4 * BLOCK + t], Wp[5 * BLOCK + t])
+            vq = V[t]
+            Wi[t] = c * T[0] + sn * T[1] + w[0] * vq
+            Wi[BLOCK + t] = c * T[1] - sn * T[0] + w[1] * vq
+            Wi[2 * BLOCK + t] = T[2] + w[2] * vq
+            Wi[3 * BLOCK + t] = c * T[3] + sn * T[4] + w[3] * vq
+            Wi[4 * BLOCK + t] = c * T[4] - sn * T[3] + w[4] * vq
+            Wi[5 * BLOCK + t] = T[5] + w[5] * vq
+    elif ax == 1:
+        for t in range(m):
+            ch = C0[t]
+            sh = C1[t]
+            c = ch * ch - sh * sh
+            sn = sg * 2.0 * ch * sh
+            T = _ad_inv_const(G, Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t],
+                              Wp[4 * BLOCK + t], Wp[5 * BLOCK + t])
+            vq = V[t]
+            Wi[t] = T[0] + w[0] * vq
+            Wi[BLOCK + t] = c * T[1] + sn * T[2] + w[1] * vq
+            Wi[2 * BLOCK + t] = c * T[2] - sn * T[1] + w[2] * vq
+            Wi[3 * BLOCK + t] = T[3] + w[3] * vq
+            Wi[4 * BLOCK + t] = c * T[4] + sn * T[5] + w[4] * vq
+            Wi[5 * BLOCK + t] = c * T[5] - sn * T[4] + w[5] * vq
+    elif ax == 2:
+        for t in range(m):
+            ch = C0[t]
+            sh = C1[t]
+            c = ch * ch - sh * sh
+            sn = sg * 2.0 * ch * sh
+            T = _ad_inv_const(G, Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t],
+                              Wp[4 * BLOCK + t], Wp[5 * BLOCK + t])
+            vq = V[t]
+            Wi[t] = c * T[0] - sn * T[2] + w[0] * vq
+            Wi[BLOCK + t] = T[1] + w[1] * vq
+            Wi[2 * BLOCK + t] = c * T[2] + sn * T[0] + w[2] * vq
+            Wi[3 * BLOCK + t] = c * T[3] - sn * T[5] + w[3] * vq
+            Wi[4 * BLOCK + t] = T[4] + w[4] * vq
+            Wi[5 * BLOCK + t] = c * T[5] + sn * T[3] + w[5] * vq
+    else:
+        u0, u1, u2 = G[18], G[19], G[20]
+        for t in range(m):
+            ch = C0[t]
+            sh = C1[t]
+            c = ch * ch - sh * sh
+            sn = 2.0 * ch * sh
+            e = 1.0 - c
+            T = _ad_inv_const(G, Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t],
+                              Wp[4 * BLOCK + t], Wp[5 * BLOCK + t])
+            vq = V[t]
+            d = e * (u0 * T[0] + u1 * T[1] + u2 * T[2])
+            Wi[t] = c * T[0] - sn * (u1 * T[2] - u2 * T[1]) + d * u0 + w[0] * vq
+            Wi[BLOCK + t] = c * T[1] - sn * (u2 * T[0] - u0 * T[2]) + d * u1 + w[1] * vq
+            Wi[2 * BLOCK + t] = c * T[2] - sn * (u0 * T[1] - u1 * T[0]) + d * u2 + w[2] * vq
+            d = e * (u0 * T[3] + u1 * T[4] + u2 * T[5])
+            Wi[3 * BLOCK + t] = c * T[3] - sn * (u1 * T[5] - u2 * T[4]) + d * u0 + w[3] * vq
+            Wi[4 * BLOCK + t] = c * T[4] - sn * (u2 * T[3] - u0 * T[5]) + d * u1 + w[4] * vq
+            Wi[5 * BLOCK + t] = c * T[5] - sn * (u0 * T[4] - u1 * T[3]) + d * u2 + w[5] * vq
 
 
 @njit(cache=True, fastmath=_FM, error_model="numpy")
@@ -426,8 +531,8 @@ def _local_generic(QV, AS, i, kind, mode, iq, ivr, Pt, scale, offset, pitch, vec
 
 
 @njit(cache=True, fastmath=_FM, error_model="numpy")
-def _node(W, QV, AS, i, p, kind, mode, iq, ivr, P, L1, scale, offset, pitch, vecs, screw, m,
-          with_v):
+def _node(W, QV, AS, i, p, kind, mode, iq, ivr, P, L1, scale, offset, pitch, vecs, screw, G,
+          axis_code, axis_sign, m, with_v):
     """Fill node i of the block (its m configurations) from its parent p."""
     Pt = _tuple8(P, i)
     if kind == K_REVOLUTE or kind == K_PRISMATIC:
@@ -437,7 +542,11 @@ def _node(W, QV, AS, i, p, kind, mode, iq, ivr, P, L1, scale, offset, pitch, vec
         _place_one_dof(W, CS, i, p, Pt, E, m)
         if with_v:
             w = (screw[i, 0], screw[i, 1], screw[i, 2], screw[i, 3], screw[i, 4], screw[i, 5])
-            _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m)
+            if kind == K_REVOLUTE:
+                _twist_revolute(W, QV, CS, i, p, ivr, _tuple21(G, i), axis_code[i],
+                                axis_sign[i], w, m)
+            else:
+                _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m)
         return
     _local_generic(QV, AS, i, kind, mode, iq, ivr, Pt, scale, offset, pitch, vecs, screw, m,
                    with_v)
@@ -524,8 +633,9 @@ def _put_rows(Wb, out, s0, s1, k, a, m, rows, first, stream):
 
 
 # column layout of PackedModel.ints / .reals (see pack.py)
-I_KIND, I_PARENT, I_MODE, I_IQ, I_IVR = 0, 1, 2, 3, 4
+I_KIND, I_PARENT, I_MODE, I_IQ, I_IVR, I_AXIS = 0, 1, 2, 3, 4, 5
 R_P, R_L1, R_SCALE, R_OFFSET, R_PITCH, R_VECS, R_SCREW = 0, 8, 16, 17, 18, 19, 28
+R_ADJ, R_AXIS_SIGN = 34, 55
 
 
 @njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
@@ -568,6 +678,9 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw,
     L1 = reals[:, R_L1 : R_L1 + 8]
     vecs = reals[:, R_VECS : R_VECS + 9]
     screw = reals[:, R_SCREW : R_SCREW + 6]
+    G = reals[:, R_ADJ : R_ADJ + 21]
+    axis_code = ints[:, I_AXIS]
+    axis_sign = reals[:, R_AXIS_SIGN]
     # the thread's scratch (reused across calls: at 256 configurations per block it is
     # 0.3–3 MB, which malloc would map and the OS zero on every call)
     o1 = (nq + nv) * BLOCK
@@ -612,8 +725,8 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw,
             _put_rows(W, out_tw, L[2], L[3], 0, a, m, 6, 8, stream)
         for i in range(1, nn):
             _node(W, QV, AS, i, parent[i], kind[i], mode[i], iq[i], ivr[i], P, L1,
-                  reals[i, R_SCALE], reals[i, R_OFFSET], reals[i, R_PITCH], vecs, screw, m,
-                  with_v)
+                  reals[i, R_SCALE], reals[i, R_OFFSET], reals[i, R_PITCH], vecs, screw, G,
+                  axis_code, axis_sign, m, with_v)
             # copied out while the node's rows are still in L1 (a block's W of a large
             # robot does not fit in L2: 102 nodes × 14 rows × 256 × 8 B = 2.9 MB)
             _put_rows(W, out_dq, L[0], L[1], i, a, m, 8, 0, stream)

@@ -25,13 +25,15 @@ ANGLE_LIMIT = 2.0**40
 class PackedModel:
     """Node and frame arrays in the kernel's argument order (see ``_fk.fk_blocks``).
 
-    ``ints`` ``(n_nodes, 5)`` int64 columns: kind (JointKind code), parent (0 for node 0),
+    ``ints`` ``(n_nodes, 6)`` int64 columns: kind (JointKind code), parent (0 for node 0),
     mode (bit 0: unbounded (cos, sin) pair; bit 1: mimic), iq (first q row read), ivr
-    (``nq + idx_v``: the row of v in the kernel's transposed q‖v block). ``reals``
-    ``(n_nodes, 34)`` float64 columns: P (0–7, the constant placement [r; s]), L1 (8–15,
-    P ⊗ E₁ of revolute (E₁ = u) and prismatic (E₁ = ε½u) nodes), scale (16) and offset
-    (17) of a mimic (θ = scale·q + offset), pitch (18), axis, axis2, radii (19–27), screw
-    (28–33, (ω, v) times the mimic scaling). ``row_limit`` ``(nq,)``: the largest |q| the
+    (``nq + idx_v``: the row of v in the kernel's transposed q‖v block), axis code (1, 2,
+    3 for an axis ±e_x, ±e_y, ±e_z, else 0). ``reals`` ``(n_nodes, 56)`` float64 columns:
+    P (0–7, the constant placement [r; s]), L1 (8–15, P ⊗ E₁ of revolute (E₁ = u) and
+    prismatic (E₁ = ε½u) nodes), scale (16) and offset (17) of a mimic (θ = scale·q +
+    offset), pitch (18), axis, axis2, radii (19–27), screw (28–33, (ω, v) times the mimic
+    scaling), Rᵀ and C = −Rᵀp̂ of P (34–51, row-major) and the axis again (52–54), the
+    sign of an aligned axis (55). ``row_limit`` ``(nq,)``: the largest |q| the
     kernel's sincos trusts (inf for rows that are not angles). Per frame ``frame_node``
     (node of the parent joint) and ``F`` ``(nf, 8)`` its placement.
     """
@@ -59,6 +61,40 @@ _ANGLE_ROWS = {
 }
 
 
+def _quat_matrix(r: np.ndarray) -> np.ndarray:
+    """Rotation matrices ``(n, 3, 3)`` of unit quaternions ``(n, 4)`` (w, x, y, z)."""
+    w, x, y, z = r.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], -2)
+
+
+def _adjoint_blocks(placement: np.ndarray, axis: np.ndarray) -> tuple:
+    """Per node: Rᵀ and C = −Rᵀp̂ of its constant placement (so that Δ(P)ᵀ(ω + εv) =
+    Rᵀω + ε(Rᵀv + Cω)), the axis, and the axis code (1, 2, 3 = ±e_x, ±e_y, ±e_z, 0 other)
+    with its sign — the constants of ``_fk._twist_revolute``."""
+    r, d = placement[:, :4], placement[:, 4:]
+    R = _quat_matrix(r)
+    # p = 2 vec(d r*): vec(a b*) = b_w a_v − a_w b_v − a_v × b_v
+    p = 2.0 * (r[:, :1] * d[:, 1:] - d[:, :1] * r[:, 1:] - np.cross(d[:, 1:], r[:, 1:]))
+    RT = np.swapaxes(R, 1, 2)
+    hat = np.zeros((len(p), 3, 3))
+    hat[:, 0, 1], hat[:, 0, 2], hat[:, 1, 2] = -p[:, 2], p[:, 1], -p[:, 0]
+    hat[:, 1, 0], hat[:, 2, 0], hat[:, 2, 1] = p[:, 2], -p[:, 1], p[:, 0]
+    C = -RT @ hat
+    code = np.zeros(len(axis), dtype=np.int64)
+    sign = np.ones(len(axis))
+    for k, u in enumerate(axis):
+        nz = np.flatnonzero(u)
+        if len(nz) == 1 and abs(u[nz[0]]) == 1.0:
+            code[k] = nz[0] + 1
+            sign[k] = u[nz[0]]
+    blocks = np.concatenate([RT.reshape(-1, 9), C.reshape(-1, 9), axis], axis=1)
+    return blocks, code, sign
+
+
 def _pack(dm: DualModel) -> PackedModel:
     nn = dm.n_nodes
     kind = dm.nodes_kind.astype(np.int64)
@@ -83,7 +119,8 @@ def _pack(dm: DualModel) -> PackedModel:
             row_limit[j] = min(row_limit[j], lim)
     frame_node = dm.joint_node[dm.frames_parent_joint].astype(np.int64)
 
-    ints = np.stack([kind, parent, mode, iq, ivr], axis=1).astype(np.int64)
+    adjoint, axis_code, axis_sign = _adjoint_blocks(dm.nodes_placement, dm.nodes_axis)
+    ints = np.stack([kind, parent, mode, iq, ivr, axis_code], axis=1).astype(np.int64)
     reals = np.concatenate(
         [
             dm.nodes_placement,
@@ -93,10 +130,12 @@ def _pack(dm: DualModel) -> PackedModel:
             dm.nodes_pitch[:, None],
             vecs,
             dm.nodes_screw,
+            adjoint,
+            axis_sign[:, None],
         ],
         axis=1,
     )
-    assert reals.shape[1] == 34
+    assert reals.shape[1] == 56
     return PackedModel(
         nq=dm.nq,
         nv=dm.nv,
