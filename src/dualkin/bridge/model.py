@@ -675,16 +675,21 @@ class DualModel:
         *,
         non_unit: str = "warn",
         chunk_size: int | None = None,
-        backend: str = "numpy",
+        backend: str = "auto",
     ):
         """Batched forward kinematics (and twists with ``v``) in dual form.
 
-        ``backend="numpy"`` (default) is the reference implementation,
-        :func:`dualkin.bridge.fk.forward_kinematics` (see there for the arguments and the
-        result); ``"numba"`` or ``"auto"`` hand the work to the compiled kernels of
-        :mod:`dualkin.bridge.fast`, which return the same result type.
+        ``backend="auto"`` (default) runs the compiled kernel of :mod:`dualkin.bridge.fast`
+        when numba is installed and the batch has at least ``fast.AUTO_MIN_BATCH``
+        elements, else the numpy reference; ``"numba"`` always the kernel, ``"numpy"``
+        always the reference implementation :func:`dualkin.bridge.fk.forward_kinematics`
+        (see there for the arguments and the result). ``chunk_size`` bounds the reference's
+        temporaries; the kernel has none per configuration and ignores it, so "auto" with a
+        ``chunk_size`` runs the reference. For 10⁷ configurations in bounded memory use
+        :func:`dualkin.bridge.chunked.forward_kinematics_chunked`.
+        Both return the same result type and agree to ≤ 1e-14.
         """
-        if backend == "numpy":
+        if backend == "numpy" or (backend == "auto" and chunk_size is not None):
             from .fk import forward_kinematics
 
             return forward_kinematics(self, q, v, non_unit=non_unit, chunk_size=chunk_size)
