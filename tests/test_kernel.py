@@ -19,6 +19,7 @@ pytest.importorskip("numba")
 pin = pytest.importorskip("pinocchio")
 
 from dualkin.bridge import fast  # noqa: E402
+from dualkin.bridge.fast._fk import BLOCK  # noqa: E402  (configurations per kernel block)
 from dualkin.bridge.fk import forward_kinematics as reference  # noqa: E402
 from dualkin.bridge.model import DualModel, JointKind  # noqa: E402
 from dualkin.robots import load, random_configurations, random_velocities  # noqa: E402
@@ -62,7 +63,7 @@ def test_kernel_matches_reference_on_every_validate_model(name, mimic):
         model, dm = _model(name, mimic)
     except (RuntimeError, ValueError) as exc:
         pytest.skip(f"not loadable here: {exc}")
-    Q, V = _inputs(model, 600)  # two full blocks of 256 and a partial one
+    Q, V = _inputs(model, 2 * BLOCK + 88)  # two full blocks and a partial one
     ref = reference(dm, Q, V)
     node_dq, node_tw, frame_dq, frame_tw = fast.run_kernel(
         dm, dm.check_configuration(Q), V, frames=True
@@ -158,8 +159,8 @@ def test_threads_share_blocks_with_identical_results():
 def test_huge_angles_fall_back_to_the_reference():
     """Angles beyond the kernel's trusted sincos range are recomputed with the reference."""
     model, dm = _model("panda")
-    Q, V = _inputs(model, 600, seed=2)
-    Q[70, 0] = 3e13  # in the first block (of 256)
+    Q, V = _inputs(model, BLOCK + 100, seed=2)
+    Q[70, 0] = 3e13  # in the first block
     Q[71, 3] = -1e15
     ref = reference(dm, Q, V)
     node_dq, node_tw, _, _ = fast.run_kernel(dm, dm.check_configuration(Q), V)
@@ -170,14 +171,15 @@ def test_huge_angles_fall_back_to_the_reference():
 def test_nan_and_inf_inputs_are_reported_by_the_kernel_path():
     """The fast path leaves the NaN/inf scan to the kernel; the error still names the entry."""
     model, dm = _model("talos")
-    Q, V = _inputs(model, 700, seed=5)
-    Qb = Q.reshape(7, 100, -1).copy()
-    Qb[3, 17, 9] = np.nan  # batch element 317: the second block of 256
-    with pytest.raises(ValueError, match=r"q must be finite, but q\[3, 17, 9\] = nan"):
+    n = 2 * BLOCK + 100
+    Q, V = _inputs(model, n, seed=5)
+    Qb = Q.reshape(2, n // 2, -1).copy()
+    Qb[1, 17, 9] = np.nan  # batch element n/2 + 17: the second block
+    with pytest.raises(ValueError, match=r"q must be finite, but q\[1, 17, 9\] = nan"):
         fast.forward_kinematics(dm, Qb, backend="numba")
     Vb = V.copy()
-    Vb[650, 2] = -np.inf  # the last, partial block
-    with pytest.raises(ValueError, match=r"v must be finite, but v\[650, 2\] = -inf"):
+    Vb[n - 50, 2] = -np.inf  # the last, partial block
+    with pytest.raises(ValueError, match=rf"v must be finite, but v\[{n - 50}, 2\] = -inf"):
         fast.forward_kinematics(dm, Q, Vb, backend="numba")
     Q[5, 0] = np.inf  # the first block: angles beyond the limit go to the reference, inf not
     with pytest.raises(ValueError, match="q must be finite"):
@@ -201,14 +203,15 @@ def test_reused_output_arrays_are_overwritten():
 def test_streamed_stores_give_the_same_results(monkeypatch, name, threads):
     """Non-temporal row stores (aligned outputs) write exactly what ordinary stores write.
 
-    603 configurations: two full blocks and a partial one whose length is not a multiple
-    of the 8-element lines (the tail is stored normally); frames and twists included.
+    Two full blocks and a partial one whose length is not a multiple of the 8-element
+    lines (the tail is stored normally); frames and twists included.
     """
     model, dm = _model(name)
-    Q, V = _inputs(model, 603, seed=21)
+    n = 2 * BLOCK + 91
+    Q, V = _inputs(model, n, seed=21)
     Qc = dm.check_configuration(Q)
     monkeypatch.setattr(fast, "STREAM_MIN_BYTES", 0)
-    streamed = fast.empty_outputs(dm, 603, velocities=True, frames=True)
+    streamed = fast.empty_outputs(dm, n, velocities=True, frames=True)
     assert all(fast.streamable(a) for a in streamed)
     for a in streamed:
         a.fill(np.nan)

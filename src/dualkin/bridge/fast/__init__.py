@@ -9,7 +9,7 @@ batch). It is also reached as ``DualModel.forward_kinematics(q, v, backend=...)`
 Backends:
 
 * ``"numba"``: the kernel of :mod:`dualkin.bridge.fast._fk` (structure-of-arrays blocks
-  of 256 configurations, the batch innermost, 512-bit vector loops, a vectorised
+  of 512 configurations, the batch innermost, 512-bit vector loops, a vectorised
   ``sincos``, blocks shared by :func:`threads` threads through an atomic counter).
   Raises ``ImportError`` with an install hint when numba is missing.
 * ``"numpy"``: the reference.
@@ -299,7 +299,7 @@ def _scratch(fk, dm, nthreads: int) -> list:
     """Work arrays for one call: the caller's (from a free list), then one per helper.
 
     Each holds :func:`~dualkin.bridge.fast._fk.scratch_size` doubles (frames included) and
-    is kept between calls, per model: at 256 configurations per block it is 0.3–3 MB,
+    is kept between calls, per model: at 512 configurations per block it is 0.6–6 MB (22 MB with the frames of tiago_dual),
     which malloc would map and the OS zero on every call. A helper thread runs its jobs
     one after the other, so helper k always gets the same array; the caller's comes from a
     free list (so that calls from several Python threads at once never share one) and

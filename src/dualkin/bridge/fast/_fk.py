@@ -34,10 +34,11 @@ from ..._jit import _FM, SINCOS_LIMIT, prefer_wide_vectors, sincos, store_fence,
 from ..._jit import atomic_add as _atomic_add
 
 #: configurations per block (compile-time constant). Measured on panda, talos_full and
-#: tiago_dual (benchmarks/README.md): 256 is 1.5–2× faster than 64 (longer vector loops,
-#: fewer per-node overheads, longer contiguous runs in the output rows); each node's rows
-#: are copied out while still in L1, so the block's W may exceed L2 for large robots.
-BLOCK = 256
+#: tiago_dual (benchmarks/README.md): 256 was 1.5–2× faster than 64 (longer vector loops,
+#: fewer per-node overheads, longer contiguous runs in the output rows) and 512 another
+#: 3–9 % faster than 256; each node's rows are copied out while still in cache, so the
+#: block's W may exceed L2 for large robots.
+BLOCK = 512
 
 _ROWS = 14
 
@@ -681,7 +682,7 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw,
     G = reals[:, R_ADJ : R_ADJ + 21]
     axis_code = ints[:, I_AXIS]
     axis_sign = reals[:, R_AXIS_SIGN]
-    # the thread's scratch (reused across calls: at 256 configurations per block it is
+    # the thread's scratch (reused across calls: at 512 configurations per block it is
     # 0.3–3 MB, which malloc would map and the OS zero on every call)
     o1 = (nq + nv) * BLOCK
     o2 = o1 + nn * _ROWS * BLOCK
@@ -728,7 +729,7 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw,
                   reals[i, R_SCALE], reals[i, R_OFFSET], reals[i, R_PITCH], vecs, screw, G,
                   axis_code, axis_sign, m, with_v)
             # copied out while the node's rows are still in L1 (a block's W of a large
-            # robot does not fit in L2: 102 nodes × 14 rows × 256 × 8 B = 2.9 MB)
+            # robot does not fit in L2: 102 nodes × 14 rows × 512 × 8 B = 5.8 MB)
             _put_rows(W, out_dq, L[0], L[1], i, a, m, 8, 0, stream)
             if with_v:
                 _put_rows(W, out_tw, L[2], L[3], i, a, m, 6, 8, stream)
