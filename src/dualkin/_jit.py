@@ -263,3 +263,36 @@ def store_fence(typingctx):
         return context.get_dummy_value()
 
     return sig, codegen
+
+
+@intrinsic
+def _cpu_relax(typingctx):
+    """The x86 ``pause`` hint inside a spin loop (nothing elsewhere)."""
+    sig = types.void()
+
+    def codegen(context, builder, signature, args):
+        import platform
+
+        if platform.machine().lower() in ("x86_64", "amd64"):
+            fnty = ir.FunctionType(ir.VoidType(), [])
+            fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.x86.sse2.pause")
+            builder.call(fn, [])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@njit(cache=True, nogil=True)
+def spin_until_above(counter, value, max_spins):
+    """Spin (without the GIL) until ``counter[0] > value`` or ``max_spins`` rounds pass.
+
+    Returns whether the counter moved. Used by the kernels' helper threads
+    (:mod:`dualkin._parallel`) to wait a little for the next job instead of sleeping: a
+    sleeping thread takes 50–100 µs to wake here, as long as a whole 10³-configuration call.
+    One round is a ``pause`` and an atomic read (≈ 40–150 ns).
+    """
+    for _ in range(max_spins):
+        if atomic_add(counter, 0, 0) > value:
+            return True
+        _cpu_relax()
+    return False

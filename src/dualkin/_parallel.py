@@ -21,7 +21,7 @@ import threading
 __all__ = ["default_threads", "run_shared", "set_threads", "threads"]
 
 _lock = threading.Lock()
-_helpers: list[queue.Queue] = []
+_helpers: list[tuple] = []  # (job queue, doorbell) per helper thread
 _nthreads: int | None = None
 
 
@@ -49,9 +49,18 @@ def set_threads(n: int | None) -> None:
     _nthreads = n
 
 
-def _worker(jobs: queue.Queue) -> None:
+#: after a job, a helper spins this many rounds (≈ 0.2–0.5 ms) for the next one before it
+#: sleeps on its queue: back-to-back calls (a loop over chunks, a benchmark) then find it
+#: awake, where a sleeping thread took 50–100 µs to join — a whole call at N = 10³
+SPIN_ROUNDS = 4000
+
+
+def _worker(jobs: queue.Queue, doorbell) -> None:
+    served = 0
+    spin = None
     while True:
         job = jobs.get()
+        served += 1
         try:
             job[0](*job[1])
         except Exception:  # noqa: BLE001 - the caller computes every block it can claim
@@ -59,14 +68,26 @@ def _worker(jobs: queue.Queue) -> None:
         # drop the job's arguments now, not when the next job arrives: they hold the
         # call's output arrays, which the result pool may reuse only once nothing does
         del job
+        if spin is None:
+            try:
+                from ._jit import spin_until_above as spin
+            except ImportError:  # pragma: no cover - numba missing: no compiled jobs either
+                spin = False
+        if spin and SPIN_ROUNDS > 0:
+            spin(doorbell, served, SPIN_ROUNDS)
 
 
-def _ensure(nhelpers: int) -> list[queue.Queue]:
+def _ensure(nhelpers: int) -> list:
+    """The first ``nhelpers`` helpers as (job queue, doorbell) pairs, started on demand."""
+    import numpy as np
+
     with _lock:
         while len(_helpers) < nhelpers:
             jobs: queue.Queue = queue.Queue()
-            threading.Thread(target=_worker, args=(jobs,), daemon=True, name="dualkin-kernel").start()
-            _helpers.append(jobs)
+            doorbell = np.zeros(1, dtype=np.int64)  # jobs put so far (read by the spinner)
+            threading.Thread(target=_worker, args=(jobs, doorbell), daemon=True,
+                             name="dualkin-kernel").start()
+            _helpers.append((jobs, doorbell))
         return _helpers[:nhelpers]
 
 
@@ -90,6 +111,7 @@ def run_shared(fn, helper_args, caller_args: tuple, nthreads: int | None = None)
     """
     n = threads() if nthreads is None else nthreads
     helpers = _ensure(n - 1) if n > 1 else []
-    for k, jobs in enumerate(helpers):
+    for k, (jobs, doorbell) in enumerate(helpers):
         jobs.put((fn, helper_args[k] if isinstance(helper_args, list) else helper_args))
+        doorbell[0] += 1
     fn(*caller_args)

@@ -406,6 +406,11 @@ def warm_up() -> dict:
     t0 = time.perf_counter()
     _warm_fk(fk)
     out["fk_kernel"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    from ..._jit import spin_until_above  # the helper threads' wait (dualkin._parallel)
+
+    spin_until_above(np.ones(1, dtype=np.int64), 0, 1)
+    out["helper_spin"] = time.perf_counter() - t0
     return out
 
 
