@@ -289,7 +289,7 @@ def spin_until_above(counter, value, max_spins):
     Returns whether the counter moved. Used by the kernels' helper threads
     (:mod:`dualkin._parallel`) to wait a little for the next job instead of sleeping: a
     sleeping thread takes 50–100 µs to wake here, as long as a whole 10³-configuration call.
-    One round is a ``pause`` and an atomic read (≈ 40–150 ns).
+    One round is a ``pause`` and an atomic read (≈ 25 ns on this machine).
     """
     for _ in range(max_spins):
         if atomic_add(counter, 0, 0) > value:

@@ -49,10 +49,11 @@ def set_threads(n: int | None) -> None:
     _nthreads = n
 
 
-#: after a job, a helper spins this many rounds (≈ 0.2–0.5 ms) for the next one before it
-#: sleeps on its queue: back-to-back calls (a loop over chunks, a benchmark) then find it
-#: awake, where a sleeping thread took 50–100 µs to join — a whole call at N = 10³
-SPIN_ROUNDS = 4000
+#: after a job, a helper spins this many rounds (≈ 25 ns each here: ≈ 0.5 ms) for the next
+#: one before it sleeps on its queue: back-to-back calls (a loop over chunks, a benchmark,
+#: an interleaved single-thread call) then find it awake, where a sleeping thread took
+#: 50–100 µs to join — a whole call at N = 10³
+SPIN_ROUNDS = 20000
 
 
 def _worker(jobs: queue.Queue, doorbell) -> None:
