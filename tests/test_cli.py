@@ -84,6 +84,8 @@ def test_fk_non_unit_quaternion_warns(capsys):
         (["validate", "pandaa"], "close matches: panda"),
         (["validate", "--all", "panda"], "not both"),
         (["validate", "--samples", "0"], "--samples"),
+        (["validate", "--jacobian-samples", "0"], "--jacobian-samples"),
+        (["validate", "--chunk-size", "0"], "--chunk-size"),
     ],
 )
 def test_bad_input_exit_code_2(capsys, argv, message):
@@ -116,6 +118,34 @@ def test_validate_exit_code_1_on_failure(capsys, monkeypatch):
     code, out, err = run(capsys, "validate", "ur5", "--samples", "3", "--no-jacobians")
     assert code == 1
     assert "FAIL" in out
+
+
+def test_validate_progress_bar_only_when_asked(capsys):
+    """stderr is not a terminal under pytest: no bar unless --progress; the table is unchanged."""
+    argv = ["validate", "ur5", "--samples", "300", "--chunk-size", "100",
+            "--jacobian-samples", "5"]
+    code, out, err = run(capsys, *argv, "--progress")
+    assert code == 0, out + err
+    assert "ur5" in err and "cfg" in err and "%|" in err  # tqdm's bar, on stderr
+    assert "%|" not in out and out.splitlines()[1].startswith("ur5 ")
+    assert "in chunks of ≤ 100 configurations" in out
+    assert "Jacobians on the first min(K, 5) samples" in out
+    for extra in ([], ["--no-progress"]):
+        code, out2, err = run(capsys, *argv, *extra)
+        assert code == 0 and "%|" not in err and "cfg" not in err
+        assert out2.splitlines()[0] == out.splitlines()[0]
+
+
+def test_validate_backend_option(capsys):
+    code, out, err = run(capsys, "validate", "ur5", "--samples", "20", "--backend", "numpy",
+                         "--no-jacobians")
+    assert code == 0, out + err
+    assert "dual side: numpy reference" in out and "Jacobians not checked" in out
+    code, out, err = run(capsys, "validate", "ur5", "--samples", "20", "--backend", "numba")
+    assert code == 0 and "dual side: numba kernel" in out
+    with pytest.raises(SystemExit):
+        cli.main(["validate", "--backend", "cuda"])
+    assert "invalid choice: 'cuda'" in capsys.readouterr().err
 
 
 def test_no_command_prints_help(capsys):

@@ -17,10 +17,22 @@ max|ours − Pinocchio| / max(1, max|Pinocchio|) per object, worst over objects 
 Pass: placements ≤ 1e-12, twists and Jacobians ≤ 1e-11. The exit code is 1 if any robot
 fails (or raises), 0 otherwise; robots this Pinocchio cannot load are reported as skipped.
 
+Any number of samples runs in bounded memory: the dual side goes through the chunked
+driver (dualkin.bridge.chunked; the compiled numba kernel by default, --backend numpy
+checks the numpy reference instead), and each chunk is compared with Pinocchio's values
+for the same configurations before the next is drawn. Pinocchio is looped from Python
+(about 0.25 ms per panda configuration), so 10^6 samples take minutes; a progress bar
+shows on stderr when it is a terminal (--progress / --no-progress to force). Jacobians
+(about 10x dearer) are checked on the first min(K, --jacobian-samples) samples, 1000 by
+default, half inside and half outside the limits; the K column counts all samples and the
+line after the summary says how many had their Jacobians checked.
+
 examples:
   dualkin validate                   # panda
   dualkin validate ur5 solo12 talos+mimic --samples 200
   dualkin validate --all --json validate.json
+  dualkin validate panda --samples 1000000       # bounded memory, progress bar
+  dualkin validate panda --backend numpy --no-jacobians
 """
 
 
@@ -36,21 +48,52 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="every example robot, their mimic variants, the robots/ files and all_joints",
     )
-    p.add_argument("--samples", type=int, default=100, help="random configurations per robot (100)")
+    p.add_argument(
+        "--samples", type=int, default=100,
+        help="random configurations per robot (100); any number, in bounded memory",
+    )
     p.add_argument("--seed", type=int, default=0, help="random seed (0)")
     p.add_argument("--json", metavar="FILE", help="also write the reports as JSON")
     p.add_argument("--no-jacobians", action="store_true", help="skip the Jacobian checks")
     p.add_argument(
         "--inside-limits", action="store_true", help="draw every configuration inside the limits"
     )
+    p.add_argument(
+        "--jacobian-samples", type=int, default=1000, metavar="J",
+        help="check the Jacobians on at most J of the samples (1000; half inside, half outside)",
+    )
+    p.add_argument(
+        "--backend", choices=("auto", "numba", "numpy"), default="auto",
+        help="dual side to check: the numba kernel, the numpy reference, or auto (the kernel"
+        " when numba is installed; the default)",
+    )
+    p.add_argument(
+        "--chunk-size", type=int, default=None, metavar="N",
+        help="configurations per chunk (default: from a 128 MB budget and the robot's size)",
+    )
+    p.add_argument(
+        "--progress", action=argparse.BooleanOptionalAction, default=None,
+        help="progress bar on stderr (default: when stderr is a terminal)",
+    )
 
 
 def run(args) -> int:
+    import sys
+
     from ..bridge import validate as V
     from ..cli import UsageError
 
     if args.samples < 1:
         raise UsageError(f"--samples must be ≥ 1, got {args.samples}")
+    if args.jacobian_samples < 1:
+        raise UsageError(f"--jacobian-samples must be ≥ 1, got {args.jacobian_samples}")
+    if args.chunk_size is not None and args.chunk_size < 1:
+        raise UsageError(f"--chunk-size must be ≥ 1, got {args.chunk_size}")
+    try:
+        backend = V.resolve_backend(args.backend)
+    except ImportError as exc:
+        raise UsageError(str(exc)) from None
+    show = sys.stderr.isatty() if args.progress is None else args.progress
     if args.all and args.robots:
         raise UsageError("give robot names or --all, not both")
     if args.all:
@@ -61,6 +104,13 @@ def run(args) -> int:
             mimic = name.endswith("+mimic")
             targets.append((name[: -len("+mimic")] if mimic else name, mimic))
     _check_names(targets)
+    if backend == "numba":  # compile or load the kernel now, so that no timing includes it
+        from ..bridge.fast import warm_up
+
+        if show:
+            print("loading the FK kernel (the first run on a machine compiles it, up to a minute)",
+                  file=sys.stderr, flush=True)
+        warm_up()
     width = max(12, max(len(n) + (6 if m else 0) for n, m in targets) + 1)
     print(V.format_header(width), flush=True)
 
@@ -75,10 +125,17 @@ def run(args) -> int:
             seed=args.seed,
             outside_limits=not args.inside_limits,
             jacobians=not args.no_jacobians,
+            jacobian_samples=args.jacobian_samples,
+            backend=backend,
+            chunk_size=args.chunk_size,
+            bar=show,
         )
     except ValueError as exc:  # unknown robot name (lists close matches)
         raise UsageError(str(exc)) from None
     print(V.summary(reports))
+    note = V.method_note(reports)
+    if note:
+        print(note)
     if args.json:
         V.write_json(reports, args.json)
         print(f"wrote {args.json}")
