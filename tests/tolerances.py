@@ -88,3 +88,7 @@ FAST_SINCOS_ULP = 2.0
 FAST_ATAN2_ULP = 3.0
 #: fast Cayley-n conversions against the reference (scale-relative)
 CAYLEY_FAST_REFERENCE = 1e-14
+#: fast tangent operators (dualkin.kinematics.fast) against the numpy reference
+#: (scale-relative); near the reference's singular sets and for shadow coordinates times the
+#: condition number κ of the reference's own evaluation (tests/test_fast_tangent.py)
+TANGENT_FAST_REFERENCE = 1e-14
