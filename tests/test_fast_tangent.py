@@ -375,6 +375,16 @@ def test_small_batches_use_the_reference_itself(rng):
     assert errors(fast.dcay_fast(v, 3), ref_dcay.dcay(v, 3)).max() == 0.0
 
 
+def test_orders_whose_polynomials_overflow_behave_like_the_reference(rng):
+    """n ≥ 516: r_n, s_n have coefficients beyond a float; the reference works for
+    |v|² ≥ 1/n (quotients) and raises OverflowError below, and so does the fast path."""
+    n = 520
+    big = DualVector(np.full((300, 3), 2.0) * _axes(rng, 300), rng.normal(size=(300, 3)))
+    assert errors(fast.dcay_fast(big, n), ref_dcay.dcay(big, n)).max() == 0.0
+    small = DualVector(1e-4 * _axes(rng, 300), rng.normal(size=(300, 3)))
+    assert _message(fast.dcay_inv_fast, small, n) == _message(ref_dcay.dcay_inv, small, n)
+
+
 def test_raw_array_apply(rng):
     v = principal_samples(rng, 1000, 7)
     x = DualVector(rng.normal(size=(1000, 3)), rng.normal(size=(1000, 3)))

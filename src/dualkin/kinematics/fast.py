@@ -34,12 +34,25 @@ sincos) and those poses are recomputed by the reference itself, so the decision 
 message are the reference's. ``check=False`` skips the singular-set test (results there
 are infinite or NaN).
 
-Below :data:`MIN_BATCH` poses, or without numba, the reference functions run. numba is
-never imported by ``import dualkin`` nor by importing this module
-(tests/test_fast_tangent.py checks ``sys.modules``). The kernel, its blocks and its
-accuracy: :mod:`dualkin.kinematics._fast_kernels`; agreement with the reference and speed
-(10⁶ poses, measured interleaved in one run): :func:`tangent_rows` and
-``benchmarks/tangent_fast.py``.
+Below :data:`MIN_BATCH` poses, without numba, or for Cayley orders n ≥ 516 (whose r_n,
+s_n coefficients overflow a float: the reference's own polynomial branch raises
+``OverflowError`` there), the reference functions run. numba is never imported by
+``import dualkin`` nor by importing this module (tests/test_fast_tangent.py checks
+``sys.modules``). Results are fresh arrays, taken from a pool of dropped results when one
+fits (:func:`set_pool_bytes`; a held result is never reused). The kernel, its blocks and its
+accuracy: :mod:`dualkin.kinematics._fast_kernels`.
+
+Agreement with the reference (tests/test_fast_tangent.py, scale-relative per pose, real and
+dual parts): ≤ 4.2e-15 on principal-chart coordinates for n = 1 … 8 and 50 (≤ 1.7e-15 for
+n ≤ 8) with v = 0, |v| ~ 10⁻⁹, pure translations and rotation angles up to π mixed in, and
+≤ 1.6e-15 for dexp/dexp⁻¹ up to |a| = 2π − 0.1 and within 10⁻⁹ of 2π, 4π, 6π. For shadow
+coordinates (nφ up to nπ/2) and 10⁻³ … 10⁻⁹ from q_n = 0 the difference is bounded by
+the reference's own condition number κ: ≤ 1.1e-15·κ (raw 1.2e-14 for n ≤ 8, 1.8e-13 for
+n = 50).
+
+Speed (``benchmarks/tangent_fast.py``, :func:`tangent_rows`: 10⁶ poses, 2 threads, best of
+3 rounds interleaved with the reference in one run): 26–34 ns per pose against
+0.9–1.3 µs for the reference (29–49×); a Python loop of ``pin.Jexp6`` costs 0.72 µs a call.
 """
 
 from __future__ import annotations
@@ -150,10 +163,15 @@ def _reference_apply(kind, vr, vd, xr, xd, n, body, check):
 # --- kernel data ----------------------------------------------------------------------------
 @lru_cache(maxsize=64)
 def _cayley_data(n: int):
-    """(r_n, s_n) coefficients as the float arrays the reference's Horner rule uses."""
+    """(r_n, s_n) coefficients as the float arrays the reference's Horner rule uses, or None
+    where one does not fit a float (n ≥ 516): the reference then runs, and raises its
+    ``OverflowError`` exactly when a pose needs the polynomials (|v|² < 1/n)."""
     c = tangent_coefficients(n)
-    return (np.array([float(x) for x in c.r], dtype=np.float64),
-            np.array([float(x) for x in c.s], dtype=np.float64))
+    try:
+        return (np.array([float(x) for x in c.r], dtype=np.float64),
+                np.array([float(x) for x in c.s], dtype=np.float64))
+    except OverflowError:
+        return None
 
 
 @lru_cache(maxsize=2)
@@ -288,15 +306,16 @@ def _run(kind, n, body, check, vr, vd, xr, xd, threads):
     return out_r, out_d, rows
 
 
-def _use_kernel(N: int, n: int) -> bool:
-    return N >= MIN_BATCH and n <= _MAX_ORDER and _numba_ok()
+def _use_kernel(N: int, n: int, cayley: bool) -> bool:
+    return (N >= MIN_BATCH and n <= _MAX_ORDER and _numba_ok()
+            and not (cayley and _cayley_data(n) is None))
 
 
 def _tensor(kind, v, n, body, check, threads) -> DualTensor:
     batch = v.batch_shape
     vr, vd = _flat(v.real, v.dual, batch)
     N = vr.shape[0]
-    if not _use_kernel(N, n):
+    if not _use_kernel(N, n, kind in (_DCAY, _DCAY_INV)):
         real, dual = _reference_tensor(kind, vr, vd, n, body, check)
     else:
         empty = np.empty((0, 3))
@@ -313,7 +332,7 @@ def _apply(kind, vr, vd, xr, xd, n, body, check, threads):
     vr, vd = _flat(vr, vd, batch)
     xr, xd = _flat(xr, xd, batch)
     N = vr.shape[0]
-    if not _use_kernel(N, n):
+    if not _use_kernel(N, n, kind in (_DCAY, _DCAY_INV)):
         real, dual = _reference_apply(kind, vr, vd, xr, xd, n, body, check)
     else:
         real, dual, rows = _run(kind, n, body, check, vr, vd, xr, xd, threads)
