@@ -186,6 +186,46 @@ def test_nan_and_inf_inputs_are_reported_by_the_kernel_path():
         fast.forward_kinematics(dm, Q, V, backend="numba")
 
 
+def test_unit_blocks_are_normalised_in_the_kernel_like_the_reference():
+    """Quaternion and (cos, sin) blocks: normalised inside the kernel; defects beyond the
+    tolerance warn (or raise) exactly as DualModel.check_configuration does."""
+    import warnings
+
+    from dualkin.bridge.fast._fk import UNIT_TOLERANCE
+    from dualkin.bridge.model import UNIT_BLOCK_TOLERANCE, NonUnitConfigurationWarning
+
+    assert UNIT_TOLERANCE == UNIT_BLOCK_TOLERANCE
+    model, dm = _model("all_joints")  # free-flyer, spherical, unbounded and planar blocks
+    assert dm.unit_blocks
+    Q, V = _inputs(model, BLOCK + 40, seed=31)
+    rng = np.random.default_rng(31)
+    Q_small = Q.copy()
+    for start, length, _, _ in dm.unit_blocks:  # within the tolerance: silent
+        Q_small[:, start : start + length] *= 1.0 + rng.uniform(-3e-11, 3e-11, (len(Q), 1))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = fast.forward_kinematics(dm, Q_small, V, backend="numba")
+        ref = reference(dm, Q_small, V)
+    assert _rel(res._node_dq, ref._node_dq) <= KERNEL_REFERENCE
+    assert _rel(res._node_twist, ref._node_twist) <= KERNEL_REFERENCE
+    assert np.allclose(res.q, ref.q, rtol=0, atol=1e-15)  # the result's q is normalised
+    assert _rel(res.frame_jacobian(dm.frame_names[-1], "WORLD").transpose(1, 2, 0),
+                ref.frame_jacobian(dm.frame_names[-1], "WORLD").transpose(1, 2, 0)) <= KERNEL_REFERENCE
+    Q_big = Q.copy()
+    start, length, _, _ = dm.unit_blocks[0]
+    Q_big[BLOCK + 7, start : start + length] *= 1.001  # the second block only
+    with pytest.warns(NonUnitConfigurationWarning, match=f"first at batch index \\({BLOCK + 7},\\)"):
+        res = fast.forward_kinematics(dm, Q_big, V, backend="numba")
+    with pytest.warns(NonUnitConfigurationWarning):
+        ref = reference(dm, Q_big, V)
+    assert _rel(res._node_dq, ref._node_dq) <= KERNEL_REFERENCE
+    with pytest.raises(ValueError, match="non_unit='raise'"):
+        fast.forward_kinematics(dm, Q_big, V, non_unit="raise", backend="numba")
+    Q_big[3, start : start + length] = 0.0
+    with pytest.raises(ValueError, match="is zero and cannot be normalised"):
+        fast.forward_kinematics(dm, Q_big, V, backend="numba")
+
+
 def test_reused_output_arrays_are_overwritten():
     model, dm = _model("panda")
     Q, V = _inputs(model, 200, seed=4)

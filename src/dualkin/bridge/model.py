@@ -610,7 +610,8 @@ class DualModel:
         return _lookup(frame, self.frame_names, "frame", self.name)
 
     # --- input checks -----------------------------------------------------------------------
-    def check_configuration(self, q, non_unit: str = "warn", *, finite: bool = True) -> np.ndarray:
+    def check_configuration(self, q, non_unit: str = "warn", *, finite: bool = True,
+                            unit: bool = True) -> np.ndarray:
         """q as float64 ``(*batch, nq)`` with unit blocks projected, or a clear error.
 
         Wrong length or dtype (bool, complex, strings, objects), NaN or inf raise
@@ -622,13 +623,14 @@ class DualModel:
         A zero block always raises. (Pinocchio itself uses such blocks unnormalised, which
         gives non-rigid placements.)
 
-        ``finite=False`` skips the NaN/inf scan (for callers that detect non-finite entries
-        themselves, as the compiled kernel does, and then call this again to report them).
+        ``finite=False`` skips the NaN/inf scan and ``unit=False`` the unit blocks (for
+        callers that do both themselves, as the compiled kernel does, and call this again
+        to report what they found).
         """
         if non_unit not in ("warn", "raise"):
             raise ValueError(f"non_unit must be 'warn' or 'raise', got {non_unit!r}")
         q = _as_real(q, "q", self.nq, "nq", self, finite)
-        if not self.unit_blocks:
+        if not self.unit_blocks or not unit:
             return q
         q = q.copy()
         for start, length, j, label in self.unit_blocks:

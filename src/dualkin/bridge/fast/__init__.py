@@ -115,16 +115,18 @@ class _LazyCoefficients:
     The kernel does not keep them; only ``KinematicsResult.parent_placements`` reads them.
     """
 
-    def __init__(self, dm, q2):
+    def __init__(self, dm, q2, normalise=False):
         self._dm = dm
         self._q2 = q2
+        self._normalise = normalise
         self._coefs = None
 
     def __getitem__(self, k):
         if self._coefs is None:
             from ..fk import _coefficients, _plan
 
-            qT = np.ascontiguousarray(self._q2.T)
+            q2 = _normalised_units(self._dm, self._q2) if self._normalise else self._q2
+            qT = np.ascontiguousarray(q2.T)
             self._coefs = _coefficients(self._dm, _plan(self._dm), qT, qT.shape[1], False)[0]
         return self._coefs[k]
 
@@ -139,10 +141,29 @@ class FastKinematicsResult(KinematicsResult):
 
     backend = "numba"
 
-    def __init__(self, dm, batch, q, v, node_dq, node_twist, q2, frame_dq=None, frame_tw=None):
-        super().__init__(dm, batch, q, v, node_dq, node_twist, _LazyCoefficients(dm, q2), None)
+    def __init__(self, dm, batch, q, v, node_dq, node_twist, q2, frame_dq=None, frame_tw=None,
+                 normalise=False):
+        # normalise: q2's unit blocks were normalised by the kernel only (q is then
+        # normalised when first read, like the reference's check_configuration does)
+        self._q_normalise = bool(normalise and dm.unit_blocks)
+        super().__init__(dm, batch, q, v, node_dq, node_twist,
+                         _LazyCoefficients(dm, q2, self._q_normalise), None)
         self._frame_dq = frame_dq
         self._frame_tw = frame_tw
+
+    @property
+    def q(self):
+        """The configurations, unit blocks normalised (as used by the kernel)."""
+        if self._q_normalise:
+            nq = self.model.nq
+            self._q_raw = _normalised_units(self.model, self._q_raw.reshape(-1, nq)).reshape(
+                self._q_raw.shape)
+            self._q_normalise = False
+        return self._q_raw
+
+    @q.setter
+    def q(self, value):
+        self._q_raw = value
 
     def _frame_rows(self) -> np.ndarray:
         if self._frame_dq is not None:
@@ -167,10 +188,11 @@ class FastKinematicsResult(KinematicsResult):
 def _prepare(dm, q, v, non_unit, finite=True):
     """Checked, broadcast, C-contiguous ``(n, nq)`` / ``(n, nv)`` arrays and the batch shape.
 
-    ``finite=False`` leaves the NaN/inf scan to the kernel (:func:`run_kernel` raises
-    :class:`_NonFinite` and the caller reports the entry with the full check).
+    ``finite=False`` leaves the NaN/inf scan and the normalisation of q's unit blocks to
+    the kernel (:func:`run_kernel` raises :class:`_NonFinite` / :class:`_NonUnit` and the
+    caller reports or handles them with the full check).
     """
-    q = dm.check_configuration(q, non_unit, finite=finite)
+    q = dm.check_configuration(q, non_unit, finite=finite, unit=finite)
     if v is not None:
         v = dm.check_velocity(v, finite=finite)
         batch = np.broadcast_shapes(q.shape[:-1], v.shape[:-1])
@@ -245,6 +267,10 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
 
 class _NonFinite(ValueError):
     """q or v holds NaN or inf (found by the kernel); the caller reports where."""
+
+
+class _NonUnit(ValueError):
+    """A unit block of q has a norm ≠ 1 beyond the tolerance (found by the kernel)."""
 
 
 #: batches below this run on the calling thread only (waking a helper costs more)
@@ -340,6 +366,11 @@ def _recompute_flagged(dm, q2, v2, flags, block, node_dq, node_tw, frame_dq, fra
     )
     if not np.isfinite(q2[rows]).all() or (v2 is not None and not np.isfinite(v2[rows]).all()):
         raise _NonFinite("q or v holds NaN or inf")
+    if (flags & 2).any():
+        raise _NonUnit("a unit block of q is not normalised")
+    rows = np.concatenate(
+        [np.arange(b * block, min((b + 1) * block, n)) for b in np.flatnonzero(flags & 1)]
+    )
     ref = reference_forward_kinematics(dm, q2[rows], None if v2 is None else v2[rows])
     node_dq[:, :, rows] = ref._node_dq
     if node_tw is not None:
@@ -348,6 +379,15 @@ def _recompute_flagged(dm, q2, v2, flags, block, node_dq, node_tw, frame_dq, fra
         frame_dq[:, :, rows] = ref._frame_rows()
     if frame_tw is not None:
         frame_tw[:, :, rows] = ref._frame_twist_ref_rows("local")
+
+
+def _normalised_units(dm, q2):
+    """q2 with its unit blocks divided by their norms (what the kernel used); a copy."""
+    q2 = q2.copy()
+    for start, length, _, _ in dm.unit_blocks:
+        block = q2[:, start : start + length]
+        block /= np.sqrt(np.einsum("...i,...i->...", block, block))[:, None]
+    return q2
 
 
 def _batch_size(dm, q, v) -> int:
@@ -384,6 +424,7 @@ def forward_kinematics(
     if resolve_backend(backend, _batch_size(dm, q, v)) == "numpy":
         return reference_forward_kinematics(dm, q, v, non_unit=non_unit)
     # NaN/inf are found by the kernel's scan of its input (a separate pass here cost 10 %)
+    q0, v0 = q, v
     q, v, q2, v2, batch, n = _prepare(dm, q, v, non_unit, finite=False)
     try:
         node_dq, node_tw, frame_dq, frame_tw = run_kernel(dm, q2, v2, frames=frames)
@@ -392,7 +433,13 @@ def forward_kinematics(
         if v is not None:
             dm.check_velocity(v)
         raise
-    return FastKinematicsResult(dm, batch, q, v, node_dq, node_tw, q2, frame_dq, frame_tw)
+    except _NonUnit:  # warn (or raise) as the reference does, then compute normalised q
+        q, v, q2, v2, batch, n = _prepare(dm, q0, v0, non_unit)
+        node_dq, node_tw, frame_dq, frame_tw = run_kernel(dm, q2, v2, frames=frames)
+        return FastKinematicsResult(dm, batch, q, v, node_dq, node_tw, q2, frame_dq, frame_tw)
+    # q's unit blocks were normalised inside the kernel only: the result's q is on demand
+    return FastKinematicsResult(dm, batch, q, v, node_dq, node_tw, q2, frame_dq, frame_tw,
+                                normalise=True)
 
 
 def warm_up() -> dict:
@@ -426,7 +473,8 @@ def _warm_fk(fk) -> None:
     reals[:, 0] = 1.0
     F = np.zeros((nf, 8))
     F[:, 0] = 1.0
-    model = (ints, reals, np.full(nq, np.inf), np.zeros(nf, dtype=np.int64), F)
+    model = (ints, reals, np.full(nq, np.inf), np.zeros(nf, dtype=np.int64), F,
+             np.zeros((0, 2), dtype=np.int64))
     outs = (np.empty((nn, 8, 1)), np.empty((nn, 6, 1)), np.empty((nf, 8, 1)),
             np.empty((nf, 6, 1)))
     flats, layout = _flatten_outputs(outs, (8, 6, 8, 6), (nn, nn, nf, nf), 1)

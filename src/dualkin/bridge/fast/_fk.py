@@ -42,6 +42,10 @@ BLOCK = 512
 
 _ROWS = 14
 
+#: |norm − 1| of a unit block of q beyond which the block is flagged (the value of
+#: dualkin.bridge.model.UNIT_BLOCK_TOLERANCE; tests/test_kernel.py checks they agree)
+UNIT_TOLERANCE = 1e-10
+
 #: the largest finite float64 (|x| beyond it: inf or NaN)
 _FINITE_MAX = 1.7976931348623157e308
 
@@ -633,6 +637,36 @@ def _put_rows(Wb, out, s0, s1, k, a, m, rows, first, stream):
         _copy_rows(Wb, out, s0, s1, k, a, m, rows, first)
 
 
+@njit(cache=True, fastmath=_FM, error_model="numpy")
+def _normalise_units(QV, units, m):
+    """Divide each unit-norm block of q (rows ``units[b, 0] …`` of length ``units[b, 1]``:
+    quaternions, (cos θ, sin θ) pairs) by its norm, as ``DualModel.check_configuration``
+    does; 1 if a norm differs from 1 by more than :data:`UNIT_TOLERANCE` (or is NaN)."""
+    prefer_wide_vectors()
+    bad = 0
+    for b in range(units.shape[0]):
+        st = units[b, 0]
+        if units[b, 1] == 2:
+            X = QV[st * BLOCK : (st + 2) * BLOCK]
+            for t in range(m):
+                nrm = np.sqrt(X[t] * X[t] + X[BLOCK + t] * X[BLOCK + t])
+                bad |= 0 if abs(nrm - 1.0) <= UNIT_TOLERANCE else 1
+                X[t] = X[t] / nrm
+                X[BLOCK + t] = X[BLOCK + t] / nrm
+        else:
+            X = QV[st * BLOCK : (st + 4) * BLOCK]
+            for t in range(m):
+                nrm = np.sqrt(X[t] * X[t] + X[BLOCK + t] * X[BLOCK + t]
+                              + X[2 * BLOCK + t] * X[2 * BLOCK + t]
+                              + X[3 * BLOCK + t] * X[3 * BLOCK + t])
+                bad |= 0 if abs(nrm - 1.0) <= UNIT_TOLERANCE else 1
+                X[t] = X[t] / nrm
+                X[BLOCK + t] = X[BLOCK + t] / nrm
+                X[2 * BLOCK + t] = X[2 * BLOCK + t] / nrm
+                X[3 * BLOCK + t] = X[3 * BLOCK + t] / nrm
+    return bad
+
+
 # column layout of PackedModel.ints / .reals (see pack.py)
 I_KIND, I_PARENT, I_MODE, I_IQ, I_IVR, I_AXIS = 0, 1, 2, 3, 4, 5
 R_P, R_L1, R_SCALE, R_OFFSET, R_PITCH, R_VECS, R_SCREW = 0, 8, 16, 17, 18, 19, 28
@@ -640,8 +674,8 @@ R_ADJ, R_AXIS_SIGN = 34, 55
 
 
 @njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
-def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw, out_f,
-              out_ft, layout, flags, sync, scratch):
+def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, out_tw,
+              out_f, out_ft, layout, flags, sync, scratch):
     """Batched FK of the packed model over q ``(n, nq)`` (and v ``(n, nv)``), block by block.
 
     ``opts`` int64 ``[with_v, with_frames, wait, stream]`` (``stream``: every output array
@@ -654,9 +688,11 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw,
     ``out_tw[i, :, k]`` (ω, v) with v, per frame ``out_f``/``out_ft`` with frames — each
     passed flattened to 1-d, its (object, component) element strides in ``layout`` int64
     ``[dq₀, dq₁, tw₀, tw₁, f₀, f₁, ft₀, ft₁]`` — and
-    ``flags[b] = 1`` for a block holding an angle beyond ``row_limit`` or a NaN or infinite
-    entry of q or v (the caller checks those configurations and recomputes them with the
-    numpy reference). ``scratch``: this thread's
+    ``flags[b]`` bit 0 for a block holding an angle beyond ``row_limit`` or a NaN or
+    infinite entry of q or v (the caller checks those configurations and recomputes them
+    with the numpy reference), bit 1 for one with a unit block (``units``) whose norm is
+    not 1 within :data:`UNIT_TOLERANCE` (every unit block is normalised, as the reference
+    does; the caller reports larger defects). ``scratch``: this thread's
     work array of at least :func:`scratch_size` doubles (not shared between threads).
     """
     prefer_wide_vectors()
@@ -720,7 +756,7 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, out_dq, out_tw,
                     row[t] = va[t, j]
                 for t in range(m):
                     bad |= 0 if abs(row[t]) <= _FINITE_MAX else 1
-        flags[blk] = bad
+        flags[blk] = bad | (2 * _normalise_units(QV, units, m))
         _put_rows(W, out_dq, L[0], L[1], 0, a, m, 8, 0, stream)
         if with_v:
             _put_rows(W, out_tw, L[2], L[3], 0, a, m, 6, 8, stream)

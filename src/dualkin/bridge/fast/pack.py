@@ -35,7 +35,9 @@ class PackedModel:
     scaling), Rᵀ and C = −Rᵀp̂ of P (34–51, row-major) and the axis again (52–54), the
     sign of an aligned axis (55). ``row_limit`` ``(nq,)``: the largest |q| the
     kernel's sincos trusts (inf for rows that are not angles). Per frame ``frame_node``
-    (node of the parent joint) and ``F`` ``(nf, 8)`` its placement.
+    (node of the parent joint) and ``F`` ``(nf, 8)`` its placement. ``units`` ``(k, 2)``
+    int64: first q row and length (4 or 2) of every unit-norm block
+    (:attr:`DualModel.unit_blocks`), normalised by the kernel.
     """
 
     nq: int
@@ -45,10 +47,12 @@ class PackedModel:
     row_limit: np.ndarray
     frame_node: np.ndarray
     F: np.ndarray
+    units: np.ndarray
 
     def model_args(self) -> tuple:
-        """``(ints, reals, row_limit, frame_node, F)``: the model arguments of ``fk_blocks``."""
-        return (self.ints, self.reals, self.row_limit, self.frame_node, self.F)
+        """``(ints, reals, row_limit, frame_node, F, units)``: the model arguments of
+        ``fk_blocks``."""
+        return (self.ints, self.reals, self.row_limit, self.frame_node, self.F, self.units)
 
 
 # q rows that hold angles, by node kind (offsets from idx_q); unbounded pairs are in [-1, 1]
@@ -144,6 +148,7 @@ def _pack(dm: DualModel) -> PackedModel:
         row_limit=np.ascontiguousarray(row_limit),
         frame_node=np.ascontiguousarray(frame_node, dtype=np.int64),
         F=np.ascontiguousarray(dm.frames_placement, dtype=np.float64),
+        units=np.array([(b[0], b[1]) for b in dm.unit_blocks], dtype=np.int64).reshape(-1, 2),
     )
 
 
