@@ -31,31 +31,8 @@ import numpy as np
 import pinocchio as pin
 
 from dualkin import _parallel
+from dualkin.bridge.fast.bench import pinocchio_tangent_peers as pinocchio_peers
 from dualkin.kinematics import fast
-
-PIN_MOTIONS = 10_000
-
-
-def pinocchio_peers(n_poses: int, seed: int = 0):
-    """Jexp6 / Jlog6 loops over 10⁴ of the benchmark's dual Euler vectors (per call)."""
-    _, a, _ = fast.tangent_samples(n_poses, 3, seed)
-    k = min(PIN_MOTIONS, n_poses)
-    motions = [pin.Motion(a.dual[i], a.real[i]) for i in range(k)]
-    placements = [pin.exp6(m) for m in motions]
-
-    def jexp6():
-        for m in motions:
-            pin.Jexp6(m)
-
-    def jlog6():
-        for M in placements:
-            pin.Jlog6(M)
-
-    peers = [
-        {"name": "pin.Jexp6", "fn": jexp6, "calls": k, "operators": ("dexp", "dexp_body")},
-        {"name": "pin.Jlog6", "fn": jlog6, "calls": k, "operators": ("dexp_inv_body",)},
-    ]
-    return peers, a[:k], motions
 
 
 def jexp6_agreement(a, motions) -> tuple[float, float]:

@@ -359,3 +359,16 @@ def test_bench_command_runs_and_rejects_bad_input(capsys):
     assert main(["bench", "no_such_robot", "--sizes", "10"]) == 2
     assert main(["bench", "ur5", "--sizes", "0"]) == 2
     capsys.readouterr()
+
+
+def test_bench_tangent_table(capsys):
+    """`dualkin bench --tangent`: every operator timed against numpy (and Pinocchio)."""
+    from dualkin.cli import main
+
+    assert main(["bench", "--no-fk", "--tangent", "--tangent-poses", "3000", "--rounds", "1"]) == 0
+    out = capsys.readouterr().out
+    for op in ("dcay", "dcay_inv", "dexp", "dexp_inv_body", "dcay_inv_apply"):
+        assert f"\n{op} " in out
+    assert "pin.Jexp6" in out and "pin.Jlog6" in out
+    assert main(["bench", "--no-fk", "--tangent", "--tangent-poses", "0"]) == 2
+    capsys.readouterr()

@@ -19,8 +19,10 @@ pages, which at these speeds is a large part of the cost).
 Optional tables: --scaling (cost against the number of joints), --flat (cost against N,
 10^3 ... 10^6 through the chunked driver), --big (10^7 configurations in a subprocess:
 wall time and peak memory, with a progress bar), --cayley (Cayley-3 of 10^6 dual
-quaternions against SciPy's MRP), --agreement (kernel vs numpy reference on every model of
-'dualkin validate --all'). Timings are noisy on a shared machine: compare ratios.
+quaternions against SciPy's MRP), --tangent (the compiled tangent operators dcay_n, dexp and
+their inverses on 10^6 poses against the numpy reference and pin.Jexp6/Jlog6), --agreement
+(kernel vs numpy reference on every model of 'dualkin validate --all'). Timings are noisy on
+a shared machine: compare ratios.
 
 examples:
   dualkin bench                          # panda, ur5, talos_full, tiago_dual; N = 1 ... 10^5
@@ -45,6 +47,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="10^7 configurations (first robot) in a subprocess: time and peak memory")
     p.add_argument("--big-n", type=int, default=10_000_000, help="N of --big (10^7)")
     p.add_argument("--cayley", action="store_true", help="Cayley-3 of 10^6 poses vs SciPy MRP")
+    p.add_argument("--tangent", action="store_true",
+                   help="tangent operators of 10^6 poses vs numpy and pin.Jexp6/Jlog6")
+    p.add_argument("--tangent-poses", type=int, default=1_000_000, metavar="N",
+                   help="poses of --tangent (10^6)")
     p.add_argument("--agreement", action="store_true",
                    help="kernel vs numpy reference on every model of 'validate --all'")
     p.add_argument("--no-fk", action="store_true", help="skip the main FK table")
@@ -133,6 +139,20 @@ def run(args) -> int:
             print(f"  {r['direction']:<30} dual {r['dual_ms']:8.1f}  scipy {r['scipy_ms']:8.1f}"
                   f"  dual/scipy {r['ratio']:5.2f}")
         report["cayley"] = rows
+    if args.tangent:
+        if args.tangent_poses < 1:
+            raise UsageError(f"--tangent-poses must be ≥ 1, got {args.tangent_poses}")
+        print(f"\ntangent operators of {args.tangent_poses} poses (n = 3), ns per pose;"
+              " peers per call")
+        print(f"{'operator':<16}{'fast':>8}{'numpy':>9}{'speed-up':>10}{'max diff':>10}"
+              f"{'peer':>12}{'peer ns':>9}{'peer/fast':>10}")
+        rows = bench.tangent_rows(args.tangent_poses, rounds=min(args.rounds, 3))
+        for r in rows:
+            peer = (f"{r['peer']:>12}{r['peer_ns']:9.0f}{r['peer_ratio']:10.1f}" if "peer" in r
+                    else f"{'—':>12}{'—':>9}{'—':>10}")
+            print(f"{r['operator']:<16}{r['fast_ns']:8.1f}{r['reference_ns']:9.0f}"
+                  f"{r['speedup']:9.0f}×{r['max_difference']:10.1e}" + peer, flush=True)
+        report["tangent"] = rows
     if args.agreement:
         print("\nkernel vs numpy reference (scale-relative max difference)")
 

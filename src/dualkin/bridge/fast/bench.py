@@ -35,6 +35,8 @@ import numpy as np
 __all__ = [
     "agreement_rows",
     "cayley_rows",
+    "pinocchio_tangent_peers",
+    "tangent_rows",
     "chain_model",
     "fk_rows",
     "flatness_rows",
@@ -385,3 +387,45 @@ def agreement_rows(targets=None, samples: int = 200, seed: int = 0, progress=Non
         if progress is not None:
             progress(row)
     return rows
+
+
+#: Pinocchio calls per peer round of :func:`tangent_rows`
+PIN_MOTIONS = 10_000
+
+
+def pinocchio_tangent_peers(n_poses: int, seed: int = 0):
+    """``pin.Jexp6`` / ``pin.Jlog6`` loops over 10⁴ of the tangent benchmark's dual Euler
+    vectors (timed per call): the peers of the ``dexp``/``dexp_body`` and
+    ``dexp_inv_body`` rows. Returns ``(peers, a, motions)`` (see
+    :func:`dualkin.kinematics.fast.tangent_rows`)."""
+    import pinocchio as pin
+
+    from ...kinematics import fast as tfast
+
+    _, a, _ = tfast.tangent_samples(n_poses, 3, seed)
+    k = min(PIN_MOTIONS, n_poses)
+    motions = [pin.Motion(a.dual[i], a.real[i]) for i in range(k)]
+    placements = [pin.exp6(m) for m in motions]
+
+    def jexp6():
+        for m in motions:
+            pin.Jexp6(m)
+
+    def jlog6():
+        for M in placements:
+            pin.Jlog6(M)
+
+    peers = [
+        {"name": "pin.Jexp6", "fn": jexp6, "calls": k, "operators": ("dexp", "dexp_body")},
+        {"name": "pin.Jlog6", "fn": jlog6, "calls": k, "operators": ("dexp_inv_body",)},
+    ]
+    return peers, a[:k], motions
+
+
+def tangent_rows(n_poses: int = 1_000_000, rounds: int = 3, n: int = 3, progress=None) -> list:
+    """Fast tangent operators (:mod:`dualkin.kinematics.fast`) of ``n_poses`` poses vs the
+    numpy reference and Pinocchio's Jexp6/Jlog6, interleaved in one run (per pose / call)."""
+    from ...kinematics import fast as tfast
+
+    peers, _, _ = pinocchio_tangent_peers(n_poses)
+    return tfast.tangent_rows(n_poses, rounds, n=n, peers=peers, progress=progress)
