@@ -31,6 +31,7 @@ The kernel and the reference agree to ≤ 1e-14 (scale-relative) on every robot 
 
 from __future__ import annotations
 
+import math
 import time
 import weakref
 
@@ -200,7 +201,7 @@ def _prepare(dm, q, v, non_unit, finite=True):
         q = np.broadcast_to(q, batch + (dm.nq,))
     else:
         batch = q.shape[:-1]
-    n = int(np.prod(batch, dtype=np.int64))
+    n = math.prod(batch)
     q2 = np.ascontiguousarray(q.reshape(n, dm.nq))
     v2 = None if v is None else np.ascontiguousarray(v.reshape(n, dm.nv))
     return q, v, q2, v2, batch, n
@@ -288,6 +289,17 @@ _EMPTY1 = np.empty(0)
 _OUT_NAMES = ("node placements", "node twists", "frame placements", "frame twists")
 
 
+def _flat_view(arr, span):
+    """A 1-d float64 view of ``span`` elements from ``arr``'s first element."""
+    if arr.flags.c_contiguous:
+        return arr.reshape(-1)
+    base = arr.base
+    if isinstance(base, np.ndarray) and base.dtype == np.uint8 and base.ndim == 1:  # ours
+        offset = arr.__array_interface__["data"][0] - base.__array_interface__["data"][0]
+        return np.ndarray((span,), dtype=np.float64, buffer=base, offset=offset)
+    return np.lib.stride_tricks.as_strided(arr, shape=(span,), strides=(8,))
+
+
 def _flatten_outputs(arrays, comps, objects, n):
     """1-d views of the output arrays for the kernel and their element strides.
 
@@ -313,8 +325,9 @@ def _flatten_outputs(arrays, comps, objects, n):
             )
         s0, s1 = arr.strides[0] // 8, arr.strides[1] // 8
         span = (shape[0] - 1) * s0 + (shape[1] - 1) * s1 + n if n else 0
-        flats.append(np.lib.stride_tricks.as_strided(arr, shape=(span,), strides=(8,)))
-        layout[2 * k : 2 * k + 2] = s0, s1
+        flats.append(_flat_view(arr, span))
+        layout[2 * k] = s0
+        layout[2 * k + 1] = s1
     return flats, layout
 
 
@@ -394,11 +407,11 @@ def _batch_size(dm, q, v) -> int:
     """Number of batch elements of (q, v) after broadcasting (shapes only, no checks)."""
     sq = np.shape(q)[:-1]
     if v is None:
-        return int(np.prod(sq, dtype=np.int64))
+        return math.prod(sq)
     try:
-        return int(np.prod(np.broadcast_shapes(sq, np.shape(v)[:-1]), dtype=np.int64))
+        return math.prod(np.broadcast_shapes(sq, np.shape(v)[:-1]))
     except ValueError:
-        return int(np.prod(sq, dtype=np.int64))  # the checks will report it
+        return math.prod(sq)  # the checks will report it
 
 
 def forward_kinematics(

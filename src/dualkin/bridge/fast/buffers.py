@@ -20,6 +20,7 @@ were dropped, so that a new call does not pay the OS for mapping and zeroing fre
 
 from __future__ import annotations
 
+import math
 import sys
 
 import numpy as np
@@ -44,18 +45,20 @@ def _padded(shape: tuple) -> tuple:
     return shape[:-1] + (-(-shape[-1] // _PAD) * _PAD,)
 
 
+def _address(arr: np.ndarray) -> int:
+    return arr.__array_interface__["data"][0]
+
+
 def _view(owner: np.ndarray, shape: tuple) -> np.ndarray:
     """The aligned float64 ``shape`` array inside the uint8 buffer ``owner``."""
     padded = _padded(shape)
-    start = (-owner.ctypes.data) % STREAM_ALIGN
-    nbytes = 8 * int(np.prod(padded, dtype=np.int64))
-    full = owner[start : start + nbytes].view(np.float64).reshape(padded)
-    return full[..., : shape[-1]]
+    start = (-_address(owner)) % STREAM_ALIGN
+    full = np.ndarray(padded, dtype=np.float64, buffer=owner, offset=start)
+    return full[..., : shape[-1]] if padded != shape else full
 
 
 def _owner(shape: tuple) -> np.ndarray:
-    nbytes = 8 * int(np.prod(_padded(shape), dtype=np.int64))
-    return np.empty(nbytes + STREAM_ALIGN, dtype=np.uint8)
+    return np.empty(8 * math.prod(_padded(shape)) + STREAM_ALIGN, dtype=np.uint8)
 
 
 def aligned_empty(shape) -> np.ndarray:
@@ -78,7 +81,7 @@ def streamable(arr) -> bool:
         and arr.ndim == 3
         and arr.dtype == np.float64
         and arr.strides[2] == 8
-        and arr.ctypes.data % STREAM_ALIGN == 0
+        and _address(arr) % STREAM_ALIGN == 0
         and arr.strides[0] % STREAM_ALIGN == 0
         and arr.strides[1] % STREAM_ALIGN == 0
     )
@@ -104,7 +107,7 @@ class BufferPool:
     def empty(self, shape) -> np.ndarray:
         """An :func:`aligned_empty` array of ``shape``, reusing an idle buffer if one fits."""
         shape = tuple(int(x) for x in shape)
-        nbytes = 8 * int(np.prod(_padded(shape), dtype=np.int64))
+        nbytes = 8 * math.prod(_padded(shape))
         if self.max_bytes <= 0 or nbytes < 2**20 or nbytes > self.max_bytes:
             return aligned_empty(shape)
         items = self._items
