@@ -14,7 +14,8 @@ Prints, in one run on this machine (all comparisons interleaved, best round kept
 3. cost against N (10³ … 10⁶, and 10⁷ with ``--big``) through the chunked driver;
 4. the 10⁷ run in a subprocess: wall time, FK time, peak resident memory;
 5. Cayley-3 of 10⁶ dual quaternions vs SciPy ``from_mrp``/``as_mrp`` of 10⁶ rotations;
-6. kernel vs numpy reference on every model of ``dualkin validate --all``.
+6. kernel vs numpy reference on every model of ``dualkin validate --all``;
+7. the compiled tangent operators of 10⁶ poses vs the numpy reference and pin.Jexp6/Jlog6.
 
 ``--json FILE`` writes every table. Benchmark numpy with OPENBLAS_CORETYPE unset (env
 README); the kernels do not use BLAS.
@@ -38,7 +39,7 @@ def main(argv=None) -> int:
     p.add_argument("--rounds", type=int, default=7)
     p.add_argument("--json", metavar="FILE")
     p.add_argument("--skip", nargs="*", default=[],
-                   choices=["fk", "scaling", "flat", "cayley", "agreement"])
+                   choices=["fk", "scaling", "flat", "cayley", "tangent", "agreement"])
     args = p.parse_args(argv)
     report = {"python": platform.python_version(), "threads": threads(),
               "started": time.strftime("%Y-%m-%d %H:%M:%S")}
@@ -60,9 +61,10 @@ def main(argv=None) -> int:
             print(f"{r['robot']:<11}" + "".join(
                 f"{c:>10}" if isinstance(c, int) else f"{c:>10.1f}" for c in cells), flush=True)
 
-        # N = 10⁶ for the two small robots only: for tiago_dual one FK with velocities of
-        # 10⁶ configurations is 1.1 GB of results, and the table holds three such buffers
-        # per contender (the 10⁷ run below goes through the chunked driver instead)
+        # N = 10⁶ for the two small robots only: one FK of tiago_dual with velocities of
+        # 10⁶ configurations is 11 GB of results (6.5 KB of placements and 4.9 KB of
+        # twists per configuration), talos_full 5.4 GB, and the table holds two such
+        # results per contender; their 10⁶ figures come from the chunked driver (table 3)
         rows = []
         for r in robots:
             sz = sizes if r in ("panda", "ur5") else tuple(n for n in sizes if n <= 100_000)
@@ -79,15 +81,16 @@ def main(argv=None) -> int:
         report["scaling"] = rows
 
     if "flat" not in args.skip:
-        print("\n3. cost against N (panda, chunked driver, end-effector kept)")
-        print(f"{'N':>10}{'v':>3}{'chunk':>8}{'ns fk':>9}{'ns total':>10}")
+        print("\n3. cost against N (chunked driver, end-effector kept)")
+        print(f"{'robot':<11}{'N':>10}{'v':>3}{'chunk':>8}{'ns fk':>9}{'ns total':>10}")
         sizes_flat = (1000, 10_000, 100_000, 1_000_000)
         rows = []
-        for vel in (False, True):
-            for r in bench.flatness_rows("panda", sizes_flat, velocities=vel):
-                rows.append(r)
-                print(f"{r['N']:>10}{'y' if vel else 'n':>3}{r['chunk']:>8}{r['ns_fk']:9.1f}"
-                      f"{r['ns_total']:10.1f}", flush=True)
+        for robot in robots:
+            for vel in (False, True):
+                for r in bench.flatness_rows(robot, sizes_flat, velocities=vel):
+                    rows.append(r)
+                    print(f"{robot:<11}{r['N']:>10}{'y' if vel else 'n':>3}{r['chunk']:>8}"
+                          f"{r['ns_fk']:9.1f}{r['ns_total']:10.1f}", flush=True)
         report["flat"] = rows
 
     if args.big:
@@ -108,6 +111,16 @@ def main(argv=None) -> int:
             print(f"  {r['direction']:<30} dual {r['dual_ms']:7.1f}  SciPy MRP {r['scipy_ms']:7.1f}"
                   f"  ratio {r['ratio']:.2f}", flush=True)
         report["cayley"] = rows
+
+    if "tangent" not in args.skip:
+        print("\n7. tangent operators of 10^6 poses (n = 3), ns per pose; Pinocchio per call")
+        rows = bench.tangent_rows(10_000 if args.quick else 1_000_000, rounds=3)
+        for r in rows:
+            peer = (f"  {r['peer']} {r['peer_ns']:.0f} ns (peer/fast {r['peer_ratio']:.1f})"
+                    if "peer" in r else "")
+            print(f"  {r['operator']:<16} fast {r['fast_ns']:6.1f}  numpy {r['reference_ns']:6.0f}"
+                  f"  ({r['speedup']:.0f}×, max diff {r['max_difference']:.1e}){peer}", flush=True)
+        report["tangent"] = rows
 
     if "agreement" not in args.skip and not args.quick:
         print("\n6. kernel vs numpy reference (scale-relative max difference)")
