@@ -226,7 +226,9 @@ def forward_kinematics_chunked(
     bufs = None
     if resolved == "numba":
         c = min(chunk_size, max(N, 1))
-        bufs = fast.empty_outputs(dm, c, velocities=with_v, frames=want_frames)
+        # from the result pool: a buffer beyond glibc's mmap threshold would otherwise be
+        # mapped and zeroed by the OS on every run (52 MB for a panda chunk)
+        bufs = fast.empty_outputs(dm, c, velocities=with_v, frames=want_frames, pool=True)
     bar, callback = _progress_bar(progress, N)
     try:
         for a in range(0, N, chunk_size):
@@ -235,17 +237,16 @@ def forward_kinematics_chunked(
             qc = np.asarray(fetch_q(a, b))
             vc = None if fetch_v is None else np.asarray(fetch_v(a, b))
             t0 = time.perf_counter()
+            for name, x in (("q", qc), ("v", vc)):
+                if x is not None and (x.ndim != 2 or x.shape[0] != m):
+                    raise ValueError(f"{name}({a}, {b}) must give an array of {m} rows (m, n{name}),"
+                                     f" got shape {x.shape}")
             if resolved == "numba":
-                qc = dm.check_configuration(qc, non_unit)
-                q2 = np.ascontiguousarray(qc, dtype=np.float64)
-                v2 = None if vc is None else np.ascontiguousarray(dm.check_velocity(vc))
                 view = tuple(None if x is None else x[..., :m] for x in bufs)
-                node_dq, node_tw, frame_dq, frame_tw = fast.run_kernel(
-                    dm, q2, v2, frames=want_frames, out=view
-                )
-                result = fast.FastKinematicsResult(
-                    dm, (m,), q2, v2, node_dq, node_tw, q2, frame_dq, frame_tw
-                )
+                result = fast.forward_kinematics(dm, qc, vc, frames=want_frames,
+                                                 non_unit=non_unit, backend="numba", out=view)
+                node_dq, node_tw = result._node_dq, result._node_twist
+                frame_dq, frame_tw = result._frame_dq, result._frame_tw
             else:
                 result = fast.reference_forward_kinematics(dm, qc, vc, non_unit=non_unit)
                 node_dq = result._node_dq

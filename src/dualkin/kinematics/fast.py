@@ -58,13 +58,12 @@ Speed (``benchmarks/tangent_fast.py``, :func:`tangent_rows`: 10⁶ poses, 2 thre
 from __future__ import annotations
 
 import importlib
-import sys
-import threading
 import time
 from functools import lru_cache
 
 import numpy as np
 
+from .._buffers import BufferPool, aligned_empty
 from ..algebra import DualTensor, DualVector
 from ..algebra.even import half_cot_coefficient
 from ..cayley.polynomials import check_order
@@ -203,75 +202,21 @@ def _flat(real, dual, batch):
     return r.reshape(-1, 3), d.reshape(-1, 3)
 
 
-class _Pool:
-    """Buffers of dropped results, handed out again (the scheme of the FK kernel's
-    ``dualkin.bridge.fast.buffers.BufferPool``, which this layer may not import).
-
-    A fresh result of 10⁴ poses (1.4 MB) costs the OS a page fault and zeroing per page —
-    with 10⁴ poses, 134 instead of 38 ns per pose for dcay on one thread, measured: glibc
-    gives such blocks back to the OS when they are freed and maps them anew. The pool keeps
-    the float64 buffers it handed out, at most ``max_bytes`` in all, and reuses one only
-    when its reference count shows that no array refers to it any more (every numpy view
-    keeps the buffer that owns its memory alive), so a result still in use is never
-    overwritten. ``max_bytes = 0`` disables it.
-    """
-
-    def __init__(self, max_bytes: int = 512 * 2**20):
-        self.max_bytes = int(max_bytes)
-        self._items: list = []  # owners, most recently used last
-        self._lock = threading.Lock()
-
-    def _idle(self, k: int) -> bool:
-        return sys.getrefcount(self._items[k]) <= 2  # the list's reference and the argument's
-
-    def owner(self, size: int) -> np.ndarray:
-        """An idle float64 buffer of ``size`` elements, or a new (tracked) one."""
-        nbytes = 8 * size
-        if self.max_bytes <= 0 or nbytes < 2**16 or nbytes > self.max_bytes:
-            return np.empty(size)
-        with self._lock:
-            items = self._items
-            for k in range(len(items)):  # (not enumerate: its tuple would hold a reference)
-                if items[k].size == size and self._idle(k):
-                    items.append(items.pop(k))
-                    return items[-1]
-            new = np.empty(size)
-            items.append(new)
-            self._trim(keep=new)
-            return new
-
-    def _trim(self, keep=None) -> None:
-        """Drop idle buffers, least recently used first, until the budget holds."""
-        total = sum(o.nbytes for o in self._items)
-        k = 0
-        while total > self.max_bytes and k < len(self._items):
-            if self._items[k] is not keep and self._idle(k):
-                total -= self._items[k].nbytes
-                del self._items[k]
-            else:
-                k += 1
-        if total > self.max_bytes and keep is not None:  # all in use: stop tracking the new one
-            self._items = [o for o in self._items if o is not keep]
-
-
-_POOL = _Pool()
+#: the pool of dropped result buffers (:class:`dualkin._buffers.BufferPool`; arrays below
+#: 64 kB are not pooled). A fresh result of 10⁴ poses (1.4 MB) costs the OS a page fault and
+#: zeroing per page: 134 instead of 38 ns per pose for dcay on one thread, measured.
+_POOL = BufferPool(max_bytes=512 * 2**20, min_bytes=2**16)
 
 
 def set_pool_bytes(max_bytes: int) -> None:
     """Memory the pool of dropped result arrays may keep (default 512 MB; 0 turns it off)."""
-    if isinstance(max_bytes, bool) or not isinstance(max_bytes, (int, np.integer)) or max_bytes < 0:
-        raise ValueError(f"max_bytes must be an int >= 0, got {max_bytes!r}")
-    with _POOL._lock:
-        _POOL.max_bytes = int(max_bytes)
-        _POOL._trim()
+    _POOL.set_max_bytes(max_bytes)
 
 
 def _aligned_empty(N: int, width: int) -> np.ndarray:
     """An uninitialised C-contiguous ``(N, width)`` float64 array starting on a 64-byte
     boundary (the kernel streams whole cache lines into it), from the pool."""
-    buf = _POOL.owner(N * width + 8)
-    start = ((-buf.ctypes.data) % 64) // 8
-    return buf[start : start + N * width].reshape(N, width)
+    return aligned_empty((N, width), pad_last=False, pool=_POOL)
 
 
 def _run(kind, n, body, check, vr, vd, xr, xd, threads):

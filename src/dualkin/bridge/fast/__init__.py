@@ -415,7 +415,8 @@ def _batch_size(dm, q, v) -> int:
 
 
 def forward_kinematics(
-    dm, q, v=None, *, frames: bool = False, non_unit: str = "warn", backend: str = "auto"
+    dm, q, v=None, *, frames: bool = False, non_unit: str = "warn", backend: str = "auto",
+    out=None,
 ) -> KinematicsResult:
     """Placements (and with ``v`` LOCAL twists) of every joint, batched; compiled when asked.
 
@@ -428,6 +429,9 @@ def forward_kinematics(
         non_unit: policy for non-unit quaternion / (cos, sin) blocks (see
             :meth:`DualModel.check_configuration`).
         backend: ``"auto"`` | ``"numba"`` | ``"numpy"`` (module docstring).
+        out: the kernel's output arrays to write into (see :func:`run_kernel`,
+            :func:`empty_outputs`; the chunked driver reuses one set), else fresh ones
+            from the result pool; ignored by the numpy backend.
 
     Returns:
         a :class:`~dualkin.bridge.fk.KinematicsResult` (a :class:`FastKinematicsResult`
@@ -440,7 +444,7 @@ def forward_kinematics(
     q0, v0 = q, v
     q, v, q2, v2, batch, n = _prepare(dm, q, v, non_unit, finite=False)
     try:
-        node_dq, node_tw, frame_dq, frame_tw = run_kernel(dm, q2, v2, frames=frames)
+        node_dq, node_tw, frame_dq, frame_tw = run_kernel(dm, q2, v2, frames=frames, out=out)
     except _NonFinite:
         dm.check_configuration(q, non_unit)  # raises, naming the entry
         if v is not None:
@@ -448,7 +452,7 @@ def forward_kinematics(
         raise
     except _NonUnit:  # warn (or raise) as the reference does, then compute normalised q
         q, v, q2, v2, batch, n = _prepare(dm, q0, v0, non_unit)
-        node_dq, node_tw, frame_dq, frame_tw = run_kernel(dm, q2, v2, frames=frames)
+        node_dq, node_tw, frame_dq, frame_tw = run_kernel(dm, q2, v2, frames=frames, out=out)
         return FastKinematicsResult(dm, batch, q, v, node_dq, node_tw, q2, frame_dq, frame_tw)
     # q's unit blocks were normalised inside the kernel only: the result's q is on demand
     return FastKinematicsResult(dm, batch, q, v, node_dq, node_tw, q2, frame_dq, frame_tw,

@@ -1,0 +1,143 @@
+"""Result buffers of the compiled kernels: 64-byte aligned, and a pool that reuses them.
+
+numpy only (no numba, no pinocchio), shared by :mod:`dualkin.bridge.fast` (FK results) and
+:mod:`dualkin.kinematics.fast` (tangent operators).
+
+* :func:`aligned_empty` — an uninitialised float64 array whose first element sits on a
+  :data:`STREAM_ALIGN`-byte boundary; with ``pad_last=True`` the last axis is padded to a
+  multiple of 8 elements inside the buffer, so that every row starts on a boundary too.
+  The kernels write such rows with non-temporal stores (``dualkin._jit.stream_store8``),
+  one whole cache line at a time.
+* :class:`BufferPool` — a fresh multi-megabyte array costs the OS a page fault and zeroing
+  per 4 kB page (glibc maps each large allocation anew and unmaps it when freed), which at
+  the kernels' speeds is as much as their own work: panda FK at N = 10⁴, 197 vs 91 ns per
+  configuration; dcay of 10⁴ poses, 134 vs 38 ns per pose (measured). The pool keeps the
+  buffers (uint8 owners) of the arrays it handed out, at most ``max_bytes`` in all, and
+  reuses one only when its reference count shows that nothing refers to it any more
+  (CPython: every numpy view, however derived, keeps the owner of its memory alive), so a
+  result still in use is never overwritten.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+
+import numpy as np
+
+__all__ = ["STREAM_ALIGN", "BufferPool", "address", "aligned_empty"]
+
+#: byte alignment of the buffers (one cache line, one 512-bit vector)
+STREAM_ALIGN = 64
+
+_PAD = STREAM_ALIGN // 8  # float64 elements per line
+
+
+def address(arr: np.ndarray) -> int:
+    """The data pointer of ``arr`` (cheaper than ``arr.ctypes.data``)."""
+    return arr.__array_interface__["data"][0]
+
+
+def _padded(shape: tuple, pad_last: bool) -> tuple:
+    if not pad_last:
+        return shape
+    return shape[:-1] + (-(-shape[-1] // _PAD) * _PAD,)
+
+
+def _owner_bytes(shape: tuple, pad_last: bool) -> int:
+    return 8 * math.prod(_padded(shape, pad_last)) + STREAM_ALIGN
+
+
+def _view(owner: np.ndarray, shape: tuple, pad_last: bool) -> np.ndarray:
+    """The aligned float64 ``shape`` array inside the uint8 buffer ``owner``."""
+    padded = _padded(shape, pad_last)
+    start = (-address(owner)) % STREAM_ALIGN
+    full = np.ndarray(padded, dtype=np.float64, buffer=owner, offset=start)
+    return full[..., : shape[-1]] if padded != shape else full
+
+
+def _check_shape(shape) -> tuple:
+    shape = tuple(int(x) for x in shape)
+    if not shape or min(shape) < 0:
+        raise ValueError(f"shape must be a non-empty tuple of sizes >= 0, got {shape!r}")
+    return shape
+
+
+class BufferPool:
+    """Buffers of dropped results, handed out again once nothing refers to them.
+
+    ``min_bytes``: smaller arrays are not pooled (malloc serves them from its heap without
+    a system call). ``max_bytes``: the most the pool keeps (0 disables it). Thread-safe.
+    """
+
+    def __init__(self, max_bytes: int = 512 * 2**20, min_bytes: int = 2**20):
+        self.max_bytes = int(max_bytes)
+        self.min_bytes = int(min_bytes)
+        self._items: list = []  # uint8 owners, most recently used last
+        self._lock = threading.Lock()
+
+    def _idle(self, k: int) -> bool:
+        """Whether the k-th buffer is referred to by nothing but the pool."""
+        # 2 = the pool's list and getrefcount's own argument
+        return sys.getrefcount(self._items[k]) <= 2
+
+    def owner(self, nbytes: int) -> np.ndarray:
+        """An idle uint8 buffer of ``nbytes`` bytes, or a new one (tracked if it fits)."""
+        if self.max_bytes <= 0 or nbytes < self.min_bytes or nbytes > self.max_bytes:
+            return np.empty(nbytes, dtype=np.uint8)
+        with self._lock:
+            items = self._items
+            for k in range(len(items)):  # (not enumerate: its tuple would hold a reference)
+                if items[k].nbytes == nbytes and self._idle(k):
+                    items.append(items.pop(k))
+                    return items[-1]
+            new = np.empty(nbytes, dtype=np.uint8)
+            items.append(new)
+            self._trim(keep=new)
+            return new
+
+    def empty(self, shape, pad_last: bool = True) -> np.ndarray:
+        """:func:`aligned_empty` from this pool."""
+        shape = _check_shape(shape)
+        return _view(self.owner(_owner_bytes(shape, pad_last)), shape, pad_last)
+
+    def idle_bytes(self) -> int:
+        """Bytes held by the pool that no array uses."""
+        with self._lock:
+            return sum(self._items[k].nbytes for k in range(len(self._items)) if self._idle(k))
+
+    def _trim(self, keep=None) -> None:
+        """Drop idle buffers, least recently used first, until the budget holds."""
+        total = sum(o.nbytes for o in self._items)
+        k = 0
+        while total > self.max_bytes and k < len(self._items):
+            if self._items[k] is not keep and self._idle(k):
+                total -= self._items[k].nbytes
+                del self._items[k]
+            else:
+                k += 1
+        if total > self.max_bytes and keep is not None:  # all in use: stop tracking the new one
+            self._items = [o for o in self._items if o is not keep]
+
+    def set_max_bytes(self, max_bytes) -> None:
+        """Change the budget; idle buffers beyond it are released at once."""
+        if isinstance(max_bytes, bool) or not isinstance(max_bytes, (int, np.integer)) or max_bytes < 0:
+            raise ValueError(f"max_bytes must be an int >= 0, got {max_bytes!r}")
+        with self._lock:
+            self.max_bytes = int(max_bytes)
+            self._trim()
+
+
+def aligned_empty(shape, *, pad_last: bool = True, pool: BufferPool | None = None) -> np.ndarray:
+    """An uninitialised float64 array of ``shape`` starting on a 64-byte boundary.
+
+    The last axis is contiguous. With ``pad_last`` every other stride is a multiple of 64
+    bytes too (the last axis is padded to a multiple of 8 elements in the buffer), so the
+    array is C-contiguous only when ``shape[-1]`` is a multiple of 8; without, the array is
+    C-contiguous. ``pool``: take the buffer from it.
+    """
+    shape = _check_shape(shape)
+    if pool is not None:
+        return pool.empty(shape, pad_last)
+    return _view(np.empty(_owner_bytes(shape, pad_last), dtype=np.uint8), shape, pad_last)
