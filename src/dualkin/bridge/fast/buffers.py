@@ -35,8 +35,9 @@ __all__ = [
     "streamable",
 ]
 
-#: the pool of FK result buffers (arrays below 1 MB are not pooled)
-POOL = BufferPool(max_bytes=512 * 2**20, min_bytes=2**20)
+#: the pool of FK result buffers (arrays below 64 kB are not pooled: malloc keeps those on
+#: its heap; larger ones it maps anew, and the OS faults and zeroes every page)
+POOL = BufferPool(max_bytes=512 * 2**20, min_bytes=2**16)
 
 
 def streamable(arr) -> bool:
