@@ -32,6 +32,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 __all__ = [
+    "ATAN_COEFFICIENTS",
     "SINCOS_LIMIT",
     "STREAM_ALIGN",
     "atan2_nonneg",
@@ -153,6 +154,8 @@ _AT = (
     -3.65315727442169155270e-02,
     1.62858201153657823623e-02,
 )
+#: the fdlibm atan coefficients (shared with dualkin.kinematics._fast_kernels)
+ATAN_COEFFICIENTS = _AT
 _PIO4_HI = 7.85398163397448278999e-01
 _PIO4_LO = 3.06161699786838301793e-17
 _PIO2_HI = 1.57079632679489655800e00

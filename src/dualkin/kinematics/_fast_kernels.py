@@ -42,7 +42,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._jit import SINCOS_LIMIT, fma, prefer_wide_vectors, sincos, store_fence, stream_store8
+from .._jit import (
+    ATAN_COEFFICIENTS,
+    SINCOS_LIMIT,
+    fma,
+    prefer_wide_vectors,
+    sincos,
+    store_fence,
+    stream_store8,
+)
 from .._jit import atomic_add as _atomic_add
 
 #: poses per block
@@ -57,19 +65,7 @@ _TWO_PI = 2.0 * np.pi
 
 # fdlibm atan: minimax polynomial on |z| < 7/16 and atan(0.5), atan(1), atan(1.5), atan(∞)
 # split into high and low doubles
-_AT = (
-    3.33333333333329318027e-01,
-    -1.99999999998764832476e-01,
-    1.42857142725034663711e-01,
-    -1.11111104054623557880e-01,
-    9.09088713343650656196e-02,
-    -7.69187620504482999495e-02,
-    6.66107313738753120669e-02,
-    -5.83357013379057348645e-02,
-    4.97687799461593236017e-02,
-    -3.65315727442169155270e-02,
-    1.62858201153657823623e-02,
-)
+_AT = ATAN_COEFFICIENTS
 _ATAN_HI = (4.63647609000806093515e-01, 7.85398163397448278999e-01,
             9.82793723247329054082e-01, 1.57079632679489655800e00)
 _ATAN_LO = (2.26987774529616870924e-17, 3.06161699786838301793e-17,
