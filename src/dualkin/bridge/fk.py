@@ -673,7 +673,10 @@ class KinematicsResult:
         parent_placements: :class:`Placements` ``(*batch, njoints)`` == ``data.liMi``.
         frame_placements: :class:`Placements` ``(*batch, nframes)`` == ``data.oMf``.
         twists: :class:`Twists` ``(*batch, njoints)``, LOCAL == ``data.v`` (needs v).
-        batch_shape, q, v, model (the DualModel).
+        batch_shape, q, v, model (the DualModel). q and v are the arrays passed in
+        whenever no conversion was needed (float64, unit blocks normalised): not copied, for
+        speed. Quantities computed on first access (parent placements, Jacobians, Cayley
+        rates) read them, so modify them in place only once the result is no longer used.
 
     Methods give twists in the three reference frames, one joint/frame by name, the
     Cayley-n rates and the Jacobians (see :mod:`dualkin.bridge.jacobians`).
