@@ -217,6 +217,36 @@ def _place_one_dof(W, CS, i, p, Pt, E, m):
 
 
 @njit(cache=True, fastmath=_FM, error_model="numpy")
+def _place_revolute_q(W, QV, i, p, iq, Pt, E, m):
+    """oMᵢ = oM_p ⊗ (cos θ/2 · P + sin θ/2 · P⊗E₁) with the sincos in the same loop.
+
+    For placements only (no twist pass needs the (c, s) rows): one pass instead of
+    :func:`_coef_one_dof` + :func:`_place_one_dof` (storing c, s as well in this loop
+    stopped LLVM from vectorising it: too many rows to check for overlap).
+    """
+    prefer_wide_vectors()
+    Wp = W[_ROWS * p * BLOCK : (_ROWS * p + 8) * BLOCK]
+    Wi = W[_ROWS * i * BLOCK : (_ROWS * i + 8) * BLOCK]
+    Q = QV[iq * BLOCK : (iq + 1) * BLOCK]
+    for t in range(m):
+        s, c = sincos(0.5 * Q[t])
+        A = (c * Pt[0] + s * E[0], c * Pt[1] + s * E[1], c * Pt[2] + s * E[2],
+             c * Pt[3] + s * E[3], c * Pt[4] + s * E[4], c * Pt[5] + s * E[5],
+             c * Pt[6] + s * E[6], c * Pt[7] + s * E[7])
+        X = (Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t], Wp[4 * BLOCK + t],
+             Wp[5 * BLOCK + t], Wp[6 * BLOCK + t], Wp[7 * BLOCK + t])
+        O = _dqmul(X, A)
+        Wi[t] = O[0]
+        Wi[BLOCK + t] = O[1]
+        Wi[2 * BLOCK + t] = O[2]
+        Wi[3 * BLOCK + t] = O[3]
+        Wi[4 * BLOCK + t] = O[4]
+        Wi[5 * BLOCK + t] = O[5]
+        Wi[6 * BLOCK + t] = O[6]
+        Wi[7 * BLOCK + t] = O[7]
+
+
+@njit(cache=True, fastmath=_FM, error_model="numpy")
 def _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m):
     """vᵢ = Δ(A)ᵀ v_p + screw · q̇ with A = c₀ P + c₁ P⊗E₁."""
     prefer_wide_vectors()
@@ -540,6 +570,9 @@ def _node(W, QV, AS, i, p, kind, mode, iq, ivr, P, L1, scale, offset, pitch, vec
           axis_code, axis_sign, m, with_v):
     """Fill node i of the block (its m configurations) from its parent p."""
     Pt = _tuple8(P, i)
+    if kind == K_REVOLUTE and mode == 0 and not with_v:
+        _place_revolute_q(W, QV, i, p, iq, Pt, _tuple8(L1, i), m)
+        return
     if kind == K_REVOLUTE or kind == K_PRISMATIC:
         E = _tuple8(L1, i)
         CS = AS[: 2 * BLOCK]
