@@ -72,6 +72,9 @@ def test_kernel_matches_reference_on_every_validate_model(name, mimic):
     assert _rel(node_tw, ref._node_twist) <= KERNEL_REFERENCE
     assert _rel(frame_dq, ref._frame_rows()) <= KERNEL_REFERENCE
     assert _rel(frame_tw, ref._frame_twist_ref_rows("local")) <= KERNEL_REFERENCE
+    # placements only: revolute nodes take the one-pass path (sincos fused in the product)
+    placements_only = fast.run_kernel(dm, dm.check_configuration(Q))[0]
+    assert _rel(placements_only, ref._node_dq) <= KERNEL_REFERENCE
 
 
 def test_every_joint_kind_is_in_the_kernel_test_set():
