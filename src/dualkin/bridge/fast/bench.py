@@ -48,13 +48,21 @@ __all__ = [
 BENCH_ROBOTS = ("panda", "ur5", "talos_full", "tiago_dual")
 
 
-def interleaved(fns: dict, rounds: int, clock=time.perf_counter) -> dict:
-    """Best time (s) of each callable over ``rounds`` interleaved rounds."""
-    best = {k: float("inf") for k in fns}
+def interleaved(fns: dict, rounds: int, clock=time.perf_counter, seed: int = 0) -> dict:
+    """Best time (s) of each callable over ``rounds`` interleaved rounds.
+
+    Each round runs every contender once, in an order shuffled per round (seeded): a fixed
+    order would always give the contender that follows a long Pinocchio loop a sleeping
+    helper thread and cold caches (≈ 100–200 µs here), the others none.
+    """
+    rng = np.random.default_rng(seed)
+    keys = list(fns)
+    best = {k: float("inf") for k in keys}
     for _ in range(rounds):
-        for k, f in fns.items():
+        for i in rng.permutation(len(keys)):
+            k = keys[i]
             t0 = clock()
-            f()
+            fns[k]()
             best[k] = min(best[k], clock() - t0)
     return best
 
