@@ -88,6 +88,15 @@ def _dqmul(a, b):
 
 
 @njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+def _one_dof_product(X, c, s, Pt, E):
+    """X ⊗ (c P + s P⊗E₁): a one-dof node's placement from its parent's, as 8-tuples."""
+    A = (c * Pt[0] + s * E[0], c * Pt[1] + s * E[1], c * Pt[2] + s * E[2],
+         c * Pt[3] + s * E[3], c * Pt[4] + s * E[4], c * Pt[5] + s * E[5],
+         c * Pt[6] + s * E[6], c * Pt[7] + s * E[7])
+    return _dqmul(X, A)
+
+
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _act_inv(a, w0, w1, w2, u0, u1, u2):
     """Δ(â)ᵀ (ω + εv) for a unit dual quaternion â = [r; s]: ``M.actInv`` on [ω; v]."""
     rw, rx, ry, rz = a[0], a[1], a[2], a[3]
@@ -200,12 +209,9 @@ def _place_one_dof(W, CS, i, p, Pt, E, m):
     for t in range(m):
         c = C0[t]
         s = C1[t]
-        A = (c * Pt[0] + s * E[0], c * Pt[1] + s * E[1], c * Pt[2] + s * E[2],
-             c * Pt[3] + s * E[3], c * Pt[4] + s * E[4], c * Pt[5] + s * E[5],
-             c * Pt[6] + s * E[6], c * Pt[7] + s * E[7])
         X = (Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t], Wp[4 * BLOCK + t],
              Wp[5 * BLOCK + t], Wp[6 * BLOCK + t], Wp[7 * BLOCK + t])
-        O = _dqmul(X, A)
+        O = _one_dof_product(X, c, s, Pt, E)
         Wi[t] = O[0]
         Wi[BLOCK + t] = O[1]
         Wi[2 * BLOCK + t] = O[2]
@@ -230,12 +236,9 @@ def _place_revolute_q(W, QV, i, p, iq, Pt, E, m):
     Q = QV[iq * BLOCK : (iq + 1) * BLOCK]
     for t in range(m):
         s, c = sincos(0.5 * Q[t])
-        A = (c * Pt[0] + s * E[0], c * Pt[1] + s * E[1], c * Pt[2] + s * E[2],
-             c * Pt[3] + s * E[3], c * Pt[4] + s * E[4], c * Pt[5] + s * E[5],
-             c * Pt[6] + s * E[6], c * Pt[7] + s * E[7])
         X = (Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t], Wp[4 * BLOCK + t],
              Wp[5 * BLOCK + t], Wp[6 * BLOCK + t], Wp[7 * BLOCK + t])
-        O = _dqmul(X, A)
+        O = _one_dof_product(X, c, s, Pt, E)
         Wi[t] = O[0]
         Wi[BLOCK + t] = O[1]
         Wi[2 * BLOCK + t] = O[2]
