@@ -36,7 +36,10 @@ __all__ = [
     "SINCOS_LIMIT",
     "STREAM_ALIGN",
     "atan2_nonneg",
+    "address_pointer",
     "atomic_add",
+    "atomic_cas",
+    "cpu_relax",
     "fma",
     "prefer_wide_vectors",
     "sincos",
@@ -208,6 +211,40 @@ def atomic_add(typingctx, arr, idx, val):
     return sig, codegen
 
 
+@intrinsic
+def atomic_cas(typingctx, arr, idx, expected, new):
+    """``old = arr[idx]; if old == expected: arr[idx] = new``, atomically; returns old.
+
+    Sequentially consistent compare-and-swap on an int64 array element.
+    """
+    sig = types.int64(arr, types.intp, types.int64, types.int64)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]])
+        pair = builder.cmpxchg(ptr, args[2], args[3], "seq_cst", "seq_cst")
+        return builder.extract_value(pair, 0)
+
+    return sig, codegen
+
+
+@intrinsic
+def address_pointer(typingctx, addr):
+    """The ``void*`` at integer address ``addr`` (for ``numba.carray(ptr, shape, dtype)``).
+
+    Lets a compiled function view memory another thread published by address (the helper
+    threads' job slots, :mod:`dualkin._parallel`): the caller guarantees that the memory
+    stays alive and has the shape and dtype it is viewed with.
+    """
+    sig = types.voidptr(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], cgutils.voidptr_t)
+
+    return sig, codegen
+
+
 #: bytes a :func:`stream_store8` destination must be aligned to (one cache line, one zmm)
 STREAM_ALIGN = 64
 
@@ -269,7 +306,7 @@ def store_fence(typingctx):
 
 
 @intrinsic
-def _cpu_relax(typingctx):
+def cpu_relax(typingctx):
     """The x86 ``pause`` hint inside a spin loop (nothing elsewhere)."""
     sig = types.void()
 
@@ -297,5 +334,5 @@ def spin_until_above(counter, value, max_spins):
     for _ in range(max_spins):
         if atomic_add(counter, 0, 0) > value:
             return True
-        _cpu_relax()
+        cpu_relax()
     return False

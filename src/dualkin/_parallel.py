@@ -10,6 +10,13 @@ work, and a call never waits for a thread to wake up unless that thread holds a 
 
 This is plain :mod:`threading` with a queue per helper; the compiled function must release
 the GIL (``nogil=True``) and claim work from the ``sync`` counter it is given.
+
+Between jobs a helper spins for a while without the GIL in its *job slot* (an int64 array,
+layout ``SLOT_*`` below). A compiled caller can hand it a job there directly — without
+Python, the GIL or numba's argument unboxing on the helper's side, which made a helper
+join 25–50 µs late: :func:`acquire_slots` gives the slots' addresses (and wakes helpers
+that sleep); the compiled side (``dualkin.bridge.fast._fk.fk_shared`` and ``serve``,
+registered with :func:`set_native_server`) publishes, runs and withdraws the job.
 """
 
 from __future__ import annotations
@@ -18,10 +25,29 @@ import os
 import queue
 import threading
 
-__all__ = ["default_threads", "run_shared", "set_threads", "threads"]
+__all__ = [
+    "SLOT_SIZE",
+    "acquire_slots",
+    "default_threads",
+    "release_slots",
+    "run_shared",
+    "set_native_server",
+    "set_threads",
+    "threads",
+]
+
+#: a helper's job slot (int64): sequence numbers of the last job posted, accepted (by the
+#: helper, or withdrawn by the caller) and finished; 1 while the helper spins on the slot;
+#: Python jobs announced so far; from SLOT_ARGS the posted job's arguments
+SLOT_POSTED, SLOT_ACCEPTED, SLOT_FINISHED, SLOT_STATE, SLOT_PYJOBS = 0, 1, 2, 3, 4
+SLOT_ARGS = 8
+SLOT_SIZE = 64
 
 _lock = threading.Lock()
-_helpers: list[tuple] = []  # (job queue, doorbell) per helper thread
+_slots_lock = threading.Lock()  # one compiled caller at a time uses the slots
+_helpers: list[tuple] = []  # (job queue, slot) per helper thread
+_slot_addresses = None  # int64 addresses of the helpers' slots
+_native_server = None
 _nthreads: int | None = None
 
 
@@ -56,11 +82,40 @@ def set_threads(n: int | None) -> None:
 SPIN_ROUNDS = 20000
 
 
-def _worker(jobs: queue.Queue, doorbell) -> None:
+def set_native_server(server) -> None:
+    """Make helpers wait in ``server(slot, seen, python_jobs, max_spins) -> seen``.
+
+    The compiled wait that also runs jobs posted in the slot
+    (``dualkin.bridge.fast._fk.serve``); it must return once
+    ``slot[SLOT_PYJOBS] > python_jobs`` or after ``max_spins`` idle rounds. None restores
+    the plain spin.
+    """
+    global _native_server
+    _native_server = server
+
+
+def _worker(jobs: queue.Queue, slot) -> None:
     served = 0
-    spin = None
+    seen = 0
+    plain_spin = None
     while True:
+        server = _native_server
+        if SPIN_ROUNDS > 0:
+            slot[SLOT_STATE] = 1
+            if server is not None:
+                seen = server(slot, seen, served, SPIN_ROUNDS)
+            else:
+                if plain_spin is None:
+                    try:
+                        from ._jit import spin_until_above as plain_spin
+                    except ImportError:  # pragma: no cover - numba missing: no compiled jobs
+                        plain_spin = False
+                if plain_spin:
+                    plain_spin(slot[SLOT_PYJOBS : SLOT_PYJOBS + 1], served, SPIN_ROUNDS)
+            slot[SLOT_STATE] = 0
         job = jobs.get()
+        if job is None:  # woken for a job in the slot
+            continue
         served += 1
         try:
             job[0](*job[1])
@@ -69,33 +124,54 @@ def _worker(jobs: queue.Queue, doorbell) -> None:
         # drop the job's arguments now, not when the next job arrives: they hold the
         # call's output arrays, which the result pool may reuse only once nothing does
         del job
-        if spin is None:
-            try:
-                from ._jit import spin_until_above as spin
-            except ImportError:  # pragma: no cover - numba missing: no compiled jobs either
-                spin = False
-        if spin and SPIN_ROUNDS > 0:
-            spin(doorbell, served, SPIN_ROUNDS)
 
 
 def _ensure(nhelpers: int) -> list:
-    """The first ``nhelpers`` helpers as (job queue, doorbell) pairs, started on demand."""
+    """The first ``nhelpers`` helpers as (job queue, slot) pairs, started on demand."""
     import numpy as np
 
+    global _slot_addresses
     with _lock:
         while len(_helpers) < nhelpers:
             jobs: queue.Queue = queue.Queue()
-            doorbell = np.zeros(1, dtype=np.int64)  # jobs put so far (read by the spinner)
-            threading.Thread(target=_worker, args=(jobs, doorbell), daemon=True,
+            slot = np.zeros(SLOT_SIZE, dtype=np.int64)
+            threading.Thread(target=_worker, args=(jobs, slot), daemon=True,
                              name="dualkin-kernel").start()
-            _helpers.append((jobs, doorbell))
+            _helpers.append((jobs, slot))
+            _slot_addresses = np.array(
+                [s.__array_interface__["data"][0] for _, s in _helpers], dtype=np.int64)
         return _helpers[:nhelpers]
 
 
+def acquire_slots(nhelpers: int):
+    """Addresses (int64 array) of the first ``nhelpers`` helpers' slots, or None.
+
+    None when another thread holds them (its call is running: use :func:`run_shared` or
+    run alone). Helpers that sleep are woken. Call :func:`release_slots` after the call.
+    """
+    if not _slots_lock.acquire(blocking=False):
+        return None
+    try:
+        for jobs, slot in _ensure(nhelpers):
+            if slot[SLOT_STATE] == 0 and jobs.empty():  # asleep (or busy in Python)
+                jobs.put(None)
+        return _slot_addresses[:nhelpers]
+    except BaseException:
+        _slots_lock.release()
+        raise
+
+
+def release_slots() -> None:
+    """End the use of the slots that :func:`acquire_slots` gave."""
+    _slots_lock.release()
+
+
 def _reset_after_fork() -> None:  # threads do not survive fork()
-    global _helpers, _lock
+    global _helpers, _lock, _slots_lock, _slot_addresses
     _helpers = []
     _lock = threading.Lock()
+    _slots_lock = threading.Lock()
+    _slot_addresses = None
 
 
 if hasattr(os, "register_at_fork"):
@@ -112,7 +188,7 @@ def run_shared(fn, helper_args, caller_args: tuple, nthreads: int | None = None)
     """
     n = threads() if nthreads is None else nthreads
     helpers = _ensure(n - 1) if n > 1 else []
-    for k, (jobs, doorbell) in enumerate(helpers):
+    for k, (jobs, slot) in enumerate(helpers):
         jobs.put((fn, helper_args[k] if isinstance(helper_args, list) else helper_args))
-        doorbell[0] += 1
+        slot[SLOT_PYJOBS] += 1
     fn(*caller_args)

@@ -38,6 +38,7 @@ import weakref
 import numpy as np
 
 from ... import _parallel as _threads
+from ..._buffers import address
 from ..._parallel import set_threads, threads
 from ..fk import KinematicsResult
 from ..fk import forward_kinematics as reference_forward_kinematics
@@ -76,11 +77,17 @@ _NUMBA_HINT = (
 )
 
 
-def numba_available() -> bool:
-    """True when numba can be imported (without importing it twice)."""
-    import importlib.util
+_NUMBA_FOUND = None
 
-    return importlib.util.find_spec("numba") is not None
+
+def numba_available() -> bool:
+    """True when numba can be imported (looked up once, without importing it)."""
+    global _NUMBA_FOUND
+    if _NUMBA_FOUND is None:
+        import importlib.util
+
+        _NUMBA_FOUND = importlib.util.find_spec("numba") is not None
+    return _NUMBA_FOUND
 
 
 def resolve_backend(backend: str | None, n: int) -> str:
@@ -97,6 +104,20 @@ def resolve_backend(backend: str | None, n: int) -> str:
 
 
 _FK = None
+_SHARED = None
+
+
+def _shared_module():
+    """The kernel module with its helper wait compiled (or loaded) and registered (once)."""
+    global _SHARED
+    if _SHARED is None:
+        from ..._parallel import SLOT_SIZE
+
+        fk = _kernel_module()
+        fk.serve(np.zeros(SLOT_SIZE, dtype=np.int64), 0, 0, 0)  # compile here, not in a helper
+        _threads.set_native_server(fk.serve)
+        _SHARED = fk
+    return _SHARED
 
 
 def _kernel_module():
@@ -232,9 +253,15 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     used = [a for a in out if a is not None]
     stream = (sum(a.nbytes for a in used) >= STREAM_MIN_BYTES
               and all(streamable(a) for a in used))
-    nblocks = (n + fk.BLOCK - 1) // fk.BLOCK
+    nthreads = _threads.threads() if threads is None else int(threads)
+    if n < PARALLEL_MIN_BATCH:
+        nthreads = 1
+    step = block_step(n, nthreads, fk.BLOCK)
+    nblocks = (n + step - 1) // step
+    if nblocks < 2:
+        nthreads = 1
     flags = np.empty(nblocks, dtype=np.int8)
-    sync = np.zeros(2, dtype=np.int64)
+    sync = np.zeros(3, dtype=np.int64)  # blocks claimed, blocks done, blocks flagged
     wanted = (node_dq, node_tw if with_v else None, frame_dq if frames else None,
               frame_tw if (frames and with_v) else None)
     flats, layout = _flatten_outputs(wanted, (8, 6, 8, 6), (nn, nn, nf, nf), n)
@@ -248,21 +275,27 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
         flags,
         sync,
     )
-    nthreads = _threads.threads() if threads is None else int(threads)
-    if n < PARALLEL_MIN_BATCH or nblocks < 2:
-        nthreads = 1
     scratch = _scratch(fk, dm, nthreads)
     head = body[:2]
     tail = body[3:]
-    caller = head + (_OPTS[(with_v, bool(frames), 1, stream)],) + tail + (scratch[0],)
+    caller = head + (_opts(with_v, frames, 1, stream, step),) + tail + (scratch[0],)
     if nthreads > 1:
-        helper = head + (_OPTS[(with_v, bool(frames), 0, stream)],) + tail
-        _threads.run_shared(fk.fk_blocks, [helper + (w,) for w in scratch[1:]], caller,
-                            nthreads)
+        helper_opts = _opts(with_v, frames, 0, stream, step)
+        slots = _threads.acquire_slots(nthreads - 1)
+        if slots is not None:  # helpers get the job in their slots (no GIL, see _fk.fk_shared)
+            try:
+                _shared_module().fk_shared(slots, scratch.helper_table(), *head, caller[2],
+                                           helper_opts, *tail, scratch[0])
+            finally:
+                _threads.release_slots()
+        else:  # another thread's call holds the slots: share through Python jobs
+            helper = head + (helper_opts,) + tail
+            _threads.run_shared(fk.fk_blocks, [helper + (w,) for w in scratch[1:]], caller,
+                                nthreads)
     else:
         fk.fk_blocks(*caller)
-    if flags.any():
-        _recompute_flagged(dm, q2, v2, flags, fk.BLOCK, node_dq, node_tw, frame_dq, frame_tw)
+    if sync[2]:
+        _recompute_flagged(dm, q2, v2, flags, step, node_dq, node_tw, frame_dq, frame_tw)
     return node_dq, node_tw, frame_dq, frame_tw
 
 
@@ -275,15 +308,39 @@ class _NonUnit(ValueError):
 
 
 #: batches below this run on the calling thread only (waking a helper costs more)
-PARALLEL_MIN_BATCH = 512
+PARALLEL_MIN_BATCH = 256
 
 #: outputs of at least this many bytes are written with streamed (non-temporal) stores
 #: when they are laid out for it (:mod:`dualkin.bridge.fast.buffers`); smaller ones stay
 #: in cache for whoever reads them next (the L2 of this machine is 2 MB per core)
 STREAM_MIN_BYTES = 2 * 2**20
 
-_OPTS = {(a, b, c, d): np.array([a, b, c, d], dtype=np.int64)
-         for a in (False, True) for b in (False, True) for c in (0, 1) for d in (False, True)}
+def block_step(n: int, nthreads: int, block: int) -> int:
+    """Configurations per block for a batch of n on nthreads threads (a multiple of 8).
+
+    At most ``block``, and as equal as that allows over a number of blocks that is a
+    multiple of nthreads: N = 10³ on two threads is two blocks of 504 and 496 rather than
+    512 and 488, N = 1500 four of 376 rather than 512, 512, 476 (one thread doing two).
+    Shorter blocks cost more per configuration (per-node loop overheads: 64-configuration
+    blocks were 1.3–1.6× slower), so no more blocks than that.
+    """
+    if nthreads <= 1:
+        return block
+    rounds = -(-n // (nthreads * block))
+    step = -(-n // (nthreads * rounds))
+    return min(block, -(-step // 8) * 8)
+
+
+_OPTS: dict = {}
+
+
+def _opts(with_v, frames, wait, stream, step) -> np.ndarray:
+    """The kernel's ``opts`` array (cached: a handful of distinct values occur)."""
+    key = (bool(with_v), bool(frames), int(wait), bool(stream), int(step))
+    arr = _OPTS.get(key)
+    if arr is None:
+        arr = _OPTS[key] = np.array(key, dtype=np.int64)
+    return arr
 _EMPTY2 = np.empty((0, 0))
 _EMPTY1 = np.empty(0)
 _OUT_NAMES = ("node placements", "node twists", "frame placements", "frame twists")
@@ -357,15 +414,21 @@ def _scratch(fk, dm, nthreads: int) -> list:
     helpers = store["helpers"]
     while len(helpers) < nthreads - 1:
         helpers.append(np.empty(size))
-    return _Lease([mine] + helpers[: nthreads - 1], free)
+        store["table"] = np.array([[address(w), w.size] for w in helpers], dtype=np.int64)
+    return _Lease([mine] + helpers[: nthreads - 1], free, store.get("table"))
 
 
 class _Lease(list):
     """The call's scratch arrays; the caller's goes back to the free list when dropped."""
 
-    def __init__(self, items, free):
+    def __init__(self, items, free, table=None):
         super().__init__(items)
         self._free = free
+        self._table = table
+
+    def helper_table(self) -> np.ndarray:
+        """int64 ``(helpers, 2)``: address and size (doubles) of each helper's scratch."""
+        return self._table[: len(self) - 1]
 
     def __del__(self):
         self._free.append(self[0])
@@ -495,9 +558,15 @@ def _warm_fk(fk) -> None:
     outs = (np.empty((nn, 8, 1)), np.empty((nn, 6, 1)), np.empty((nf, 8, 1)),
             np.empty((nf, 6, 1)))
     flats, layout = _flatten_outputs(outs, (8, 6, 8, 6), (nn, nn, nf, nf), 1)
-    fk.fk_blocks(np.zeros((1, nq)), np.zeros((1, nv)), np.array([1, 1, 1, 0], dtype=np.int64),
-                 *model, *flats, layout, np.empty(1, dtype=np.int8),
-                 np.zeros(2, dtype=np.int64), np.empty(fk.scratch_size(nq, nv, nn, nf)))  # fmt: skip
+    opts = np.array([1, 1, 1, 0, 8], dtype=np.int64)
+    args = (np.zeros((1, nq)), np.zeros((1, nv)), opts, *model, *flats, layout,
+            np.empty(1, dtype=np.int8), np.zeros(3, dtype=np.int64),
+            np.empty(fk.scratch_size(nq, nv, nn, nf)))
+    fk.fk_blocks(*args)
+    # the shared call, with no helper (what its helpers run is compiled with serve)
+    args[-2][:] = 0
+    _shared_module().fk_shared(np.zeros(0, dtype=np.int64), np.zeros((0, 2), dtype=np.int64),
+                               *args[:3], opts, *args[3:])
 
 
 def compare_with_reference(dm, q, v=None, *, frames: bool = True) -> dict:

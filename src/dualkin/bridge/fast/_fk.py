@@ -28,10 +28,28 @@ the other kinds build M_j and multiply.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import carray, njit
 
-from ..._jit import _FM, SINCOS_LIMIT, prefer_wide_vectors, sincos, store_fence, stream_store8
+from ..._jit import (
+    _FM,
+    SINCOS_LIMIT,
+    address_pointer,
+    atomic_cas,
+    cpu_relax,
+    prefer_wide_vectors,
+    sincos,
+    store_fence,
+    stream_store8,
+)
 from ..._jit import atomic_add as _atomic_add
+from ..._parallel import (
+    SLOT_ACCEPTED,
+    SLOT_ARGS,
+    SLOT_FINISHED,
+    SLOT_POSTED,
+    SLOT_PYJOBS,
+    SLOT_SIZE,
+)
 
 #: configurations per block (compile-time constant). Measured on panda, talos_full and
 #: tiago_dual (benchmarks/README.md): 256 was 1.5–2× faster than 64 (longer vector loops,
@@ -714,13 +732,15 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, 
               out_f, out_ft, layout, flags, sync, scratch):
     """Batched FK of the packed model over q ``(n, nq)`` (and v ``(n, nv)``), block by block.
 
-    ``opts`` int64 ``[with_v, with_frames, wait, stream]`` (``stream``: every output array
-    is 64-byte aligned in its object and component strides, see :func:`_stream_rows`). Blocks of :data:`BLOCK` configurations
+    ``opts`` int64 ``[with_v, with_frames, wait, stream, step]`` (``stream``: every output
+    array is 64-byte aligned in its object and component strides, see :func:`_stream_rows`;
+    ``step``: configurations per block, a multiple of 8 up to :data:`BLOCK`, chosen by the
+    caller so that the threads get equal shares of a small batch). Blocks
     are claimed from the shared counter ``sync[0]`` (atomic), so that any number of
     threads can run this function on the same arrays at once, each taking blocks until
     none is left (work sharing with no scheduler: a thread that starts late just takes
     fewer blocks); ``sync[1]`` counts finished blocks and with ``wait`` the caller spins
-    until every block is done. Writes ``out_dq[i, :, k]`` (node i, 8 components),
+    until every block is done; ``sync[2]`` counts flagged blocks (see ``flags``). Writes ``out_dq[i, :, k]`` (node i, 8 components),
     ``out_tw[i, :, k]`` (ω, v) with v, per frame ``out_f``/``out_ft`` with frames — each
     passed flattened to 1-d, its (object, component) element strides in ``layout`` int64
     ``[dq₀, dq₁, tw₀, tw₁, f₀, f₁, ft₀, ft₁]`` — and
@@ -741,7 +761,10 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, 
     stream = opts[3] != 0
     L = (layout[0], layout[1], layout[2], layout[3], layout[4], layout[5], layout[6],
          layout[7])
-    nblocks = (n + BLOCK - 1) // BLOCK
+    step = opts[4]
+    if step < 8 or step > BLOCK or step % 8:
+        step = BLOCK
+    nblocks = (n + step - 1) // step
     kind = ints[:, I_KIND]
     parent = ints[:, I_PARENT]
     mode = ints[:, I_MODE]
@@ -769,8 +792,8 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, 
         blk = _atomic_add(sync, 0, 1)
         if blk >= nblocks:
             break
-        a = blk * BLOCK
-        m = min(BLOCK, n - a)
+        a = blk * step
+        m = min(step, n - a)
         qa = q[a : a + m]
         for j in range(nq):
             row = QV[j * BLOCK : (j + 1) * BLOCK]
@@ -792,7 +815,10 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, 
                     row[t] = va[t, j]
                 for t in range(m):
                     bad |= 0 if abs(row[t]) <= _FINITE_MAX else 1
-        flags[blk] = bad | (2 * _normalise_units(QV, units, m))
+        flag = bad | (2 * _normalise_units(QV, units, m))
+        flags[blk] = flag
+        if flag != 0:
+            _atomic_add(sync, 2, 1)
         _put_rows(W, out_dq, L[0], L[1], 0, a, m, 8, 0, stream)
         if with_v:
             _put_rows(W, out_tw, L[2], L[3], 0, a, m, 6, 8, stream)
@@ -826,3 +852,178 @@ def scratch_size(nq: int, nv: int, n_nodes: int, nframes: int) -> int:
 
 #: angle rows are checked against this (sincos is trusted to SINCOS_LIMIT, see _trig)
 ANGLE_LIMIT = SINCOS_LIMIT
+
+
+# ---------------------------------------------------------------------------------------
+# One call shared with the helper threads without the GIL.
+#
+# These functions live in this file on purpose: numba's cache checks only the source file
+# of the function it loads, and they embed fk_blocks — kept elsewhere, an edit of the
+# kernel would leave them running the old one from the cache.
+#
+# :func:`fk_shared` is what the calling thread runs: it publishes the call — the address
+# and shape of every argument of :func:`fk_blocks` — in each
+# helper's job slot (an int64 array, layout in :mod:`dualkin._parallel`), rings the slot's
+# doorbell, takes blocks itself, and before returning either withdraws the job from a
+# helper that never picked it up or waits until the helper is out of it. :func:`serve` is
+# what a helper runs between jobs: it spins on its slot (``pause``), accepts a posted job
+# with a compare-and-swap, views the published memory as arrays (``numba.carray``) and runs
+# ``fk_blocks`` on it.
+#
+# Why: handing a job to a helper through Python (a queue, the GIL, numba's argument
+# unboxing in the helper) made the helper join 25–50 µs after the caller, most of a call at
+# N = 10³; a helper spinning here joins within a microsecond. The caller never waits for a
+# helper that has not started: the job is withdrawn (CAS) and the caller has done every
+# block itself.
+#
+# Memory safety: every array the helper views belongs to the caller's Python frame, which
+# stays inside :func:`fk_shared` until each helper has either been withdrawn or marked the
+# job finished; the helper's own scratch (published too) is kept alive by
+# :mod:`dualkin.bridge.fast`'s scratch store.
+
+
+@njit(cache=True, nogil=True)
+def _put1(slot, k, arr):
+    """Publish a contiguous 1-d array at slot[k]: address, length."""
+    slot[k] = arr.ctypes.data
+    slot[k + 1] = arr.shape[0]
+    return k + 2
+
+
+@njit(cache=True, nogil=True)
+def _put2(slot, k, arr):
+    """Publish a C-contiguous 2-d array at slot[k]: address, rows, columns."""
+    slot[k] = arr.ctypes.data
+    slot[k + 1] = arr.shape[0]
+    slot[k + 2] = arr.shape[1]
+    return k + 3
+
+
+@njit(cache=True, nogil=True)
+def _f1(slot, k):
+    return carray(address_pointer(slot[k]), slot[k + 1], np.float64)
+
+
+@njit(cache=True, nogil=True)
+def _i1(slot, k):
+    return carray(address_pointer(slot[k]), slot[k + 1], np.int64)
+
+
+@njit(cache=True, nogil=True)
+def _f2(slot, k):
+    return carray(address_pointer(slot[k]), (slot[k + 1], slot[k + 2]), np.float64)
+
+
+@njit(cache=True, nogil=True)
+def _i2(slot, k):
+    return carray(address_pointer(slot[k]), (slot[k + 1], slot[k + 2]), np.int64)
+
+
+@njit(cache=True, nogil=True)
+def _run_posted(slot):
+    """Run the job published in ``slot`` (argument order of :func:`_publish`)."""
+    k = SLOT_ARGS
+    q = _f2(slot, k)
+    v = _f2(slot, k + 3)
+    opts = _i1(slot, k + 6)
+    ints = _i2(slot, k + 8)
+    reals = _f2(slot, k + 11)
+    row_limit = _f1(slot, k + 14)
+    frame_node = _i1(slot, k + 16)
+    F = _f2(slot, k + 18)
+    units = _i2(slot, k + 21)
+    out_dq = _f1(slot, k + 24)
+    out_tw = _f1(slot, k + 26)
+    out_f = _f1(slot, k + 28)
+    out_ft = _f1(slot, k + 30)
+    layout = _i1(slot, k + 32)
+    flags = carray(address_pointer(slot[k + 34]), slot[k + 35], np.int8)
+    sync = _i1(slot, k + 36)
+    scratch = _f1(slot, k + 38)
+    fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, out_tw, out_f,
+              out_ft, layout, flags, sync, scratch)
+
+
+@njit(cache=True, nogil=True)
+def _publish(slot, q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, out_tw,
+             out_f, out_ft, layout, flags, sync, scratch_address, scratch_size):
+    k = _put2(slot, SLOT_ARGS, q)
+    k = _put2(slot, k, v)
+    k = _put1(slot, k, opts)
+    k = _put2(slot, k, ints)
+    k = _put2(slot, k, reals)
+    k = _put1(slot, k, row_limit)
+    k = _put1(slot, k, frame_node)
+    k = _put2(slot, k, F)
+    k = _put2(slot, k, units)
+    k = _put1(slot, k, out_dq)
+    k = _put1(slot, k, out_tw)
+    k = _put1(slot, k, out_f)
+    k = _put1(slot, k, out_ft)
+    k = _put1(slot, k, layout)
+    slot[k] = flags.ctypes.data
+    slot[k + 1] = flags.shape[0]
+    k = _put1(slot, k + 2, sync)
+    slot[k] = scratch_address
+    slot[k + 1] = scratch_size
+
+
+@njit(cache=True, nogil=True)
+def fk_shared(slots, helper_scratch, q, v, opts, helper_opts, ints, reals, row_limit,
+              frame_node, F, units, out_dq, out_tw, out_f, out_ft, layout, flags, sync,
+              scratch):
+    """:func:`~dualkin.bridge.fast._fk.fk_blocks` on this thread and the helpers of ``slots``.
+
+    ``slots``: int64 addresses of the helpers' job slots; ``helper_scratch`` int64
+    ``(helpers, 2)``: address and size (doubles) of each helper's scratch. ``opts`` is
+    this thread's (``wait`` set), ``helper_opts`` the helpers' (``wait`` clear); the other
+    arguments are those of ``fk_blocks`` and must be C-contiguous. Returns the number of
+    helpers that took part in the call.
+    """
+    nh = slots.shape[0]
+    seqs = np.empty(nh, dtype=np.int64)
+    for h in range(nh):
+        slot = carray(address_pointer(slots[h]), SLOT_SIZE, np.int64)
+        _publish(slot, q, v, helper_opts, ints, reals, row_limit, frame_node, F, units,
+                 out_dq, out_tw, out_f, out_ft, layout, flags, sync, helper_scratch[h, 0],
+                 helper_scratch[h, 1])
+        seqs[h] = _atomic_add(slot, SLOT_POSTED, 1) + 1  # the doorbell (publishes the job)
+    fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, out_tw, out_f,
+              out_ft, layout, flags, sync, scratch)
+    joined = 0
+    for h in range(nh):
+        slot = carray(address_pointer(slots[h]), SLOT_SIZE, np.int64)
+        s = seqs[h]
+        if atomic_cas(slot, SLOT_ACCEPTED, s - 1, s) == s - 1:
+            continue  # withdrawn: the helper never started on it
+        joined += 1
+        while _atomic_add(slot, SLOT_FINISHED, 0) < s:
+            cpu_relax()
+    return joined
+
+
+@njit(cache=True, nogil=True)
+def serve(slot, seen, python_jobs, max_spins):
+    """A helper's wait: run the FK jobs posted in ``slot`` until it is idle or needed elsewhere.
+
+    Spins (``pause``) until ``max_spins`` rounds pass without a job, or a job for Python
+    is announced (``slot[SLOT_PYJOBS] > python_jobs``). A posted job (sequence number above
+    ``seen``) is run if the helper wins it (CAS on ``SLOT_ACCEPTED``; the caller withdraws
+    it the same way when it finished first), then marked finished. Returns the last
+    sequence number seen.
+    """
+    idle = 0
+    while idle < max_spins:
+        posted = _atomic_add(slot, SLOT_POSTED, 0)
+        if posted > seen:
+            seen = posted
+            if atomic_cas(slot, SLOT_ACCEPTED, posted - 1, posted) == posted - 1:
+                _run_posted(slot)
+                _atomic_add(slot, SLOT_FINISHED, posted - _atomic_add(slot, SLOT_FINISHED, 0))
+            idle = 0
+            continue
+        if _atomic_add(slot, SLOT_PYJOBS, 0) > python_jobs:
+            break
+        cpu_relax()
+        idle += 1
+    return seen

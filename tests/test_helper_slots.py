@@ -1,0 +1,141 @@
+"""Sharing one FK call with the helper threads: job slots, withdrawal, block split.
+
+The kernel's results must not depend on who computed which block: every path (a helper
+that takes its job from its slot, one that never starts so the caller withdraws the job,
+callers from several Python threads at once that fall back to Python jobs) gives results
+identical to one thread, and those agree with the numpy reference (tests/test_kernel.py
+checks the reference paths in depth). Timings are never asserted.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+from tolerances import KERNEL_REFERENCE
+
+pytest.importorskip("numba")
+pytest.importorskip("pinocchio")
+
+from dualkin import _parallel  # noqa: E402
+from dualkin.bridge import fast  # noqa: E402
+from dualkin.bridge.fast._fk import BLOCK  # noqa: E402
+from dualkin.bridge.fk import forward_kinematics as reference  # noqa: E402
+from dualkin.bridge.model import DualModel  # noqa: E402
+from dualkin.robots import load, random_configurations, random_velocities  # noqa: E402
+
+
+@pytest.fixture(scope="module", autouse=True)
+def kernel():
+    return fast.warm_up()
+
+
+@pytest.fixture(scope="module")
+def panda():
+    robot = load("panda", geometry=False)
+    model = robot.model
+    dm = DualModel(model, "panda")
+    rng = np.random.default_rng(3)
+    n = 3 * BLOCK + 77
+    Q = dm.check_configuration(random_configurations(model, n, rng=rng, outside_limits=True))
+    V = random_velocities(model, n, rng=rng)
+    return dm, Q, V
+
+
+def _rel(a, b):
+    return float(np.max(np.max(np.abs(a - b), axis=1) / np.maximum(1.0, np.max(np.abs(b), axis=1))))
+
+
+def _same(a, b):
+    return all(np.array_equal(x, y) for x, y in zip(a[:2], b[:2]))
+
+
+@pytest.mark.parametrize("nthreads", [2, 3, 5])
+@pytest.mark.parametrize("n", [8, 255, 256, 600, 1000, 1500, 2048, 5000, 100_003])
+def test_block_step_splits_evenly_in_whole_lines(n, nthreads):
+    step = fast.block_step(n, nthreads, BLOCK)
+    nblocks = -(-n // step)
+    assert 8 <= step <= BLOCK and step % 8 == 0
+    assert (nblocks - 1) * step < n <= nblocks * step  # every configuration, no empty block
+    rounds = -(-n // (nthreads * BLOCK))
+    assert nblocks <= nthreads * rounds  # no thread gets a block more than it must
+    if n >= 8 * nthreads * rounds:  # shares differ by less than one line per block
+        assert nthreads * rounds * step - n < 8 * nthreads * rounds
+    assert fast.block_step(n, 1, BLOCK) == BLOCK
+
+
+def test_helpers_that_never_start_are_withdrawn(panda, monkeypatch):
+    """A helper that does not wait in its slot never gets the job: the caller does it all."""
+    dm, Q, V = panda
+    one = fast.run_kernel(dm, Q, V, threads=1)
+    monkeypatch.setattr(_parallel, "SPIN_ROUNDS", 0)  # helpers sleep at once
+    for _ in range(3):
+        two = fast.run_kernel(dm, Q, V, threads=2)
+        assert _same(one, two)
+    for _, slot in _parallel._helpers:
+        assert slot[_parallel.SLOT_ACCEPTED] == slot[_parallel.SLOT_POSTED]  # none pending
+        assert slot[_parallel.SLOT_FINISHED] <= slot[_parallel.SLOT_ACCEPTED]
+
+
+def test_a_job_served_from_its_slot_is_complete(panda):
+    """The helper side on its own: serve() finds a published job, runs all of it, marks it."""
+    dm, Q, V = panda
+    fk = fast._kernel_module()
+    n = Q.shape[0]
+    step = fast.block_step(n, 2, BLOCK)
+    out = fast.empty_outputs(dm, n, velocities=True)
+    flats, layout = fast._flatten_outputs(out, (8, 6, 8, 6), (dm.n_nodes,) * 2 + (dm.nframes,) * 2, n)
+    flags = np.empty(-(-n // step), dtype=np.int8)
+    sync = np.zeros(3, dtype=np.int64)
+    scratch = np.empty(fk.scratch_size(dm.nq, dm.nv, dm.n_nodes, dm.nframes))
+    slot = np.zeros(_parallel.SLOT_SIZE, dtype=np.int64)
+    helper_opts = fast._opts(True, False, 0, False, step)
+    fk._publish(slot, Q, V, helper_opts, *fast.packed(dm).model_args(), *flats, layout,
+                     flags, sync, scratch.ctypes.data, scratch.size)
+    slot[_parallel.SLOT_POSTED] = 1
+    seen = fk.serve(slot, 0, 0, 10)  # here, synchronously: it takes every block
+    assert seen == 1
+    assert slot[_parallel.SLOT_ACCEPTED] == 1 and slot[_parallel.SLOT_FINISHED] == 1
+    assert sync[0] >= len(flags) and sync[1] == len(flags)
+    assert _same(out, fast.run_kernel(dm, Q, V, threads=1))
+    assert fk.serve(slot, seen, 0, 10) == 1  # nothing new: it only spins
+    slot[_parallel.SLOT_PYJOBS] = 1
+    assert fk.serve(slot, seen, 0, 10**9) == 1  # a Python job is announced: returns
+
+
+def test_calls_from_several_threads_at_once(panda):
+    """Callers that find the slots taken share through Python jobs; all results identical."""
+    dm, Q, V = panda
+    one = fast.run_kernel(dm, Q, V, threads=1)
+    results, errors = [], []
+
+    def work():
+        try:
+            for _ in range(5):
+                results.append(fast.run_kernel(dm, Q, V, threads=2))
+        except Exception as exc:  # noqa: BLE001 - reported below
+            errors.append(exc)
+
+    workers = [threading.Thread(target=work) for _ in range(4)]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join()
+    assert not errors
+    assert len(results) == 20 and all(_same(one, r) for r in results)
+
+
+def test_flagged_entries_in_evenly_split_blocks(panda):
+    """Huge angles and NaN land in blocks of the even split (not multiples of BLOCK)."""
+    dm, Q, V = panda
+    n = 1000  # two blocks of 504 and 496 on two threads
+    Qh = Q[:n].copy()
+    Qh[600, 2] = 4e13  # the second block
+    ref = reference(dm, Qh, V[:n])
+    node_dq, node_tw, _, _ = fast.run_kernel(dm, Qh, V[:n], threads=2)
+    assert _rel(node_dq, ref._node_dq) <= KERNEL_REFERENCE
+    assert _rel(node_tw, ref._node_twist) <= KERNEL_REFERENCE
+    Qh[990, 4] = np.nan
+    with pytest.raises(ValueError, match=r"q must be finite, but q\[990, 4\] = nan"):
+        fast.forward_kinematics(dm, Qh, V[:n], backend="numba")
