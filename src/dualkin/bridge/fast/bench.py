@@ -209,9 +209,11 @@ def flatness_rows(robot: str = "panda", sizes=(1000, 10_000, 100_000, 1_000_000)
     """Cost per configuration against N through the chunked driver (end-effector kept).
 
     ``ns_fk``: time inside the FK calls (kernel + input checks) per configuration, best of
-    ``rounds`` (one round for N ≥ 10⁶); ``ns_total``: the whole chunked run including the
-    copy of the kept placements, and beyond N = 10⁶ (``sampled_in_run``) the sampling of q
-    chunk by chunk (below, q is pre-generated).
+    the rounds, ``ns_fk_median`` their median; ``rounds`` (at least: short runs get more,
+    up to 50 and about 0.1 s of calls in all, as ``timeit`` does; one round for N ≥ 10⁶);
+    ``ns_total``: the whole chunked run (best round) including the copy of the kept
+    placements, and beyond N = 10⁶ (``sampled_in_run``) the sampling of q chunk by chunk
+    (below, q is pre-generated).
     """
     from ...robots import random_configurations, random_velocities
     from ..chunked import forward_kinematics_chunked
@@ -231,18 +233,20 @@ def flatness_rows(robot: str = "panda", sizes=(1000, 10_000, 100_000, 1_000_000)
             if velocities:
                 def v(a, b):
                     return random_velocities(model, b - a, rng=np.random.default_rng((1, a)))
-        best_fk = best_total = float("inf")
-        for _ in range(rounds if n < 1_000_000 else 1):
+        fk_times, best_total = [], float("inf")
+        for _ in range(max(rounds, min(50, 100_000 // n)) if n < 1_000_000 else 1):
             res = forward_kinematics_chunked(dm, q, v, n=n, joints=[ee], backend="numba",
                                              progress=progress and n >= 1_000_000)
-            best_fk = min(best_fk, res.seconds_fk)
+            fk_times.append(res.seconds_fk)
             best_total = min(best_total, res.seconds)
         rows.append({
             "robot": robot,
             "N": n,
             "velocities": velocities,
             "chunk": res.chunk_size,
-            "ns_fk": 1e9 * best_fk / n,
+            "ns_fk": 1e9 * min(fk_times) / n,
+            "ns_fk_median": 1e9 * float(np.median(fk_times)) / n,
+            "rounds": len(fk_times),
             "ns_total": 1e9 * best_total / n,
             "sampled_in_run": callable(q),
         })
