@@ -152,7 +152,8 @@ def acquire_slots(nhelpers: int):
     if not _slots_lock.acquire(blocking=False):
         return None
     try:
-        for jobs, slot in _ensure(nhelpers):
+        helpers = _helpers[:nhelpers] if len(_helpers) >= nhelpers else _ensure(nhelpers)
+        for jobs, slot in helpers:
             if slot[SLOT_STATE] == 0 and jobs.empty():  # asleep (or busy in Python)
                 jobs.put(None)
         return _slot_addresses[:nhelpers]

@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 import time
-import weakref
 
 import numpy as np
 
@@ -247,7 +246,8 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     nn = dm.n_nodes
     nf = dm.nframes
     with_v = v2 is not None
-    if out is None:
+    trusted = out is None  # our own arrays: their layout needs no check
+    if trusted:
         out = empty_outputs(dm, n, velocities=with_v, frames=frames, pool=True)
     node_dq, node_tw, frame_dq, frame_tw = out
     used = [a for a in out if a is not None]
@@ -264,7 +264,7 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     sync = np.zeros(3, dtype=np.int64)  # blocks claimed, blocks done, blocks flagged
     wanted = (node_dq, node_tw if with_v else None, frame_dq if frames else None,
               frame_tw if (frames and with_v) else None)
-    flats, layout = _flatten_outputs(wanted, (8, 6, 8, 6), (nn, nn, nf, nf), n)
+    flats, layout = _flatten_outputs(wanted, (8, 6, 8, 6), (nn, nn, nf, nf), n, trusted)
     body = (
         q2,
         v2 if with_v else _EMPTY2,
@@ -357,12 +357,13 @@ def _flat_view(arr, span):
     return np.lib.stride_tricks.as_strided(arr, shape=(span,), strides=(8,))
 
 
-def _flatten_outputs(arrays, comps, objects, n):
+def _flatten_outputs(arrays, comps, objects, n, trusted=False):
     """1-d views of the output arrays for the kernel and their element strides.
 
     Each array must be float64 ``(objects, comps, n)`` with a contiguous last axis (any
-    other strides); returns the four flat views (empty where None) and the int64
-    ``layout [s0, s1]×4`` that :func:`dualkin.bridge.fast._fk.fk_blocks` indexes them by.
+    other strides; checked unless ``trusted``: arrays from :func:`empty_outputs`); returns
+    the four flat views (empty where None) and the int64 ``layout [s0, s1]×4`` that
+    :func:`dualkin.bridge.fast._fk.fk_blocks` indexes them by.
     """
     flats = []
     layout = np.zeros(8, dtype=np.int64)
@@ -371,7 +372,8 @@ def _flatten_outputs(arrays, comps, objects, n):
             flats.append(_EMPTY1)
             continue
         shape = (objects[k], comps[k], n)
-        if (not isinstance(arr, np.ndarray) or arr.dtype != np.float64 or arr.shape != shape
+        if not trusted and (
+                not isinstance(arr, np.ndarray) or arr.dtype != np.float64 or arr.shape != shape
                 or not arr.flags.writeable or arr.strides[2] != 8
                 or min(arr.strides) < 0 or arr.strides[0] % 8 or arr.strides[1] % 8):
             got = (f"{type(arr).__name__} {getattr(arr, 'dtype', '')} "
@@ -388,9 +390,6 @@ def _flatten_outputs(arrays, comps, objects, n):
     return flats, layout
 
 
-_SCRATCH = weakref.WeakKeyDictionary()
-
-
 def _scratch(fk, dm, nthreads: int) -> list:
     """Work arrays for one call: the caller's (from a free list), then one per helper.
 
@@ -401,11 +400,12 @@ def _scratch(fk, dm, nthreads: int) -> list:
     free list (so that calls from several Python threads at once never share one) and
     goes back when the call's lease is dropped.
     """
-    size = fk.scratch_size(dm.nq, dm.nv, dm.n_nodes, dm.nframes)
-    store = _SCRATCH.get(dm)
-    if store is None or store["size"] < size:
+    store = getattr(dm, "_fast_scratch", None)  # cached on the model, like its packing
+    if store is None:
+        size = fk.scratch_size(dm.nq, dm.nv, dm.n_nodes, dm.nframes)
         store = {"size": size, "free": [], "helpers": []}
-        _SCRATCH[dm] = store
+        dm._fast_scratch = store
+    size = store["size"]
     free = store["free"]
     try:
         mine = free.pop()
