@@ -88,7 +88,7 @@ def test_a_job_served_from_its_slot_is_complete(panda):
     flats, layout = fast._flatten_outputs(out, (8, 6, 8, 6), (dm.n_nodes,) * 2 + (dm.nframes,) * 2, n)
     flags = np.empty(-(-n // step), dtype=np.int8)
     sync = np.zeros(3, dtype=np.int64)
-    scratch = np.empty(fk.scratch_size(dm.nq, dm.nv, dm.n_nodes, dm.nframes))
+    scratch = fk.new_scratch(dm.nq, dm.nv, dm.n_nodes, dm.nframes)
     slot = np.zeros(_parallel.SLOT_SIZE, dtype=np.int64)
     helper_opts = fast._opts(True, False, 0, False, step)
     fk._publish(slot, Q, V, helper_opts, *fast.packed(dm).model_args(), *flats, layout,

@@ -393,27 +393,26 @@ def _flatten_outputs(arrays, comps, objects, n, trusted=False):
 def _scratch(fk, dm, nthreads: int) -> list:
     """Work arrays for one call: the caller's (from a free list), then one per helper.
 
-    Each holds :func:`~dualkin.bridge.fast._fk.scratch_size` doubles (frames included) and
-    is kept between calls, per model: at 512 configurations per block it is 0.6–6 MB (22 MB with the frames of tiago_dual),
-    which malloc would map and the OS zero on every call. A helper thread runs its jobs
+    Each is made by :func:`~dualkin.bridge.fast._fk.new_scratch` (frames included) and
+    kept between calls, per model: at 512 configurations per block it is 0.6–6 MB (22 MB
+    with the frames of tiago_dual), which malloc would map and the OS zero on every call,
+    and node 0's rows are filled in once. A helper thread runs its jobs
     one after the other, so helper k always gets the same array; the caller's comes from a
     free list (so that calls from several Python threads at once never share one) and
     goes back when the call's lease is dropped.
     """
     store = getattr(dm, "_fast_scratch", None)  # cached on the model, like its packing
     if store is None:
-        size = fk.scratch_size(dm.nq, dm.nv, dm.n_nodes, dm.nframes)
-        store = {"size": size, "free": [], "helpers": []}
+        store = {"sizes": (dm.nq, dm.nv, dm.n_nodes, dm.nframes), "free": [], "helpers": []}
         dm._fast_scratch = store
-    size = store["size"]
     free = store["free"]
     try:
         mine = free.pop()
     except IndexError:
-        mine = np.empty(size)
+        mine = fk.new_scratch(*store["sizes"])
     helpers = store["helpers"]
     while len(helpers) < nthreads - 1:
-        helpers.append(np.empty(size))
+        helpers.append(fk.new_scratch(*store["sizes"]))
         store["table"] = np.array([[address(w), w.size] for w in helpers], dtype=np.int64)
     return _Lease([mine] + helpers[: nthreads - 1], free, store.get("table"))
 
@@ -561,7 +560,7 @@ def _warm_fk(fk) -> None:
     opts = np.array([1, 1, 1, 0, 8], dtype=np.int64)
     args = (np.zeros((1, nq)), np.zeros((1, nv)), opts, *model, *flats, layout,
             np.empty(1, dtype=np.int8), np.zeros(3, dtype=np.int64),
-            np.empty(fk.scratch_size(nq, nv, nn, nf)))
+            fk.new_scratch(nq, nv, nn, nf))
     fk.fk_blocks(*args)
     # the shared call, with no helper (what its helpers run is compiled with serve)
     args[-2][:] = 0

@@ -749,7 +749,8 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, 
     with the numpy reference), bit 1 for one with a unit block (``units``) whose norm is
     not 1 within :data:`UNIT_TOLERANCE` (every unit block is normalised, as the reference
     does; the caller reports larger defects). ``scratch``: this thread's
-    work array of at least :func:`scratch_size` doubles (not shared between threads).
+    work array from :func:`new_scratch` (not shared between threads; node 0's rows, the
+    identity and a zero twist, are set there once and only read here).
     """
     prefer_wide_vectors()
     n, nq = q.shape
@@ -778,16 +779,15 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, 
     axis_code = ints[:, I_AXIS]
     axis_sign = reals[:, R_AXIS_SIGN]
     # the thread's scratch (reused across calls: at 512 configurations per block it is
-    # 0.3–3 MB, which malloc would map and the OS zero on every call)
-    o1 = (nq + nv) * BLOCK
-    o2 = o1 + nn * _ROWS * BLOCK
+    # 0.3–3 MB, which malloc would map and the OS zero on every call): W first, so that
+    # node 0's rows (set once by new_scratch) sit at the same place with or without v
+    o1 = nn * _ROWS * BLOCK
+    o2 = o1 + (nq + nv) * BLOCK
     o3 = o2 + _ROWS * BLOCK
-    QV = scratch[:o1]
-    W = scratch[o1:o2]
+    W = scratch[:o1]
+    QV = scratch[o1:o2]
     AS = scratch[o2:o3]
     FW = scratch[o3 : o3 + nf * _ROWS * BLOCK] if with_frames else scratch[:0]
-    W[: _ROWS * BLOCK] = 0.0
-    W[:BLOCK] = 1.0
     while True:
         blk = _atomic_add(sync, 0, 1)
         if blk >= nblocks:
@@ -848,6 +848,19 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, 
 def scratch_size(nq: int, nv: int, n_nodes: int, nframes: int) -> int:
     """Doubles of scratch one thread of :func:`fk_blocks` needs (frames included)."""
     return ((nq + nv) + n_nodes * _ROWS + _ROWS + nframes * _ROWS) * BLOCK
+
+
+def new_scratch(nq: int, nv: int, n_nodes: int, nframes: int) -> np.ndarray:
+    """A work array for :func:`fk_blocks` on a model of these sizes, node 0 filled in.
+
+    Node 0 (the universe) is the identity [1, 0, 0, 0; 0, 0, 0, 0] with a zero twist in
+    every configuration; its rows are written here once, not on every call (they were a
+    57 kB fill per call and thread).
+    """
+    scratch = np.empty(scratch_size(nq, nv, n_nodes, nframes))
+    scratch[: _ROWS * BLOCK] = 0.0  # W comes first (fk_blocks), node 0 first in W
+    scratch[:BLOCK] = 1.0
+    return scratch
 
 
 #: angle rows are checked against this (sincos is trusted to SINCOS_LIMIT, see _trig)
