@@ -244,9 +244,9 @@ def _place_one_dof(W, CS, i, p, Pt, E, m):
 def _place_revolute_q(W, QV, i, p, iq, Pt, E, m):
     """oMᵢ = oM_p ⊗ (cos θ/2 · P + sin θ/2 · P⊗E₁) with the sincos in the same loop.
 
-    For placements only (no twist pass needs the (c, s) rows): one pass instead of
-    :func:`_coef_one_dof` + :func:`_place_one_dof` (storing c, s as well in this loop
-    stopped LLVM from vectorising it: too many rows to check for overlap).
+    One pass instead of :func:`_coef_one_dof` + :func:`_place_one_dof` (storing c, s as
+    well in this loop stopped LLVM from vectorising it: too many rows to check for
+    overlap); the twist pass, if any, takes its own sincos of q (:func:`_twist_revolute`).
     """
     prefer_wide_vectors()
     Wp = W[_ROWS * p * BLOCK : (_ROWS * p + 8) * BLOCK]
@@ -308,13 +308,24 @@ def _ad_inv_const(G, w0, w1, w2, u0, u1, u2):
     return o0, o1, o2, l0, l1, l2
 
 
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+def _full_angle(x, ch, sh, from_q):
+    """(cos θ, sin θ): of the angle x itself (``from_q``) or from its half-angle (ch, sh)."""
+    s, c = sincos(x)
+    if from_q:
+        return c, s
+    return ch * ch - sh * sh, 2.0 * ch * sh
+
+
 @njit(cache=True, fastmath=_FM, error_model="numpy")
-def _twist_revolute(W, QV, CS, i, p, ivr, G, ax, sg, w, m):
+def _twist_revolute(W, QV, CS, i, p, iq, ivr, G, ax, sg, w, m, from_q):
     """vᵢ = Δ(M(θ))ᵀ Δ(P)ᵀ v_p + screw · q̇ of a revolute node (A = P ⊗ M(θ)).
 
     M(θ) is a rotation by θ about the node's unit axis **u**, so Δ(M)ᵀ rotates both parts
     of the twist by −θ: R_u(θ)ᵀx = c x − s (**u** × x) + (1 − c)(**u**·x) **u** with
-    (c, s) = (cos θ, sin θ) from the half-angle rows of CS. ``ax`` 1, 2, 3 for **u** = ±e_x,
+    (c, s) = (cos θ, sin θ) of the angle in q's row ``iq`` (``from_q``: a revolute joint
+    whose placement loop left no half-angle rows) or from the half-angle rows of CS (mimic
+    and unbounded joints, :func:`_coef_one_dof`). ``ax`` 1, 2, 3 for **u** = ±e_x,
     ±e_y, ±e_z (``sg`` the sign; 4 multiply-adds per vector), 0 for any other axis (in
     ``w[0:3]``/``|w|``: the general formula). 30 % fewer operations than
     :func:`_twist_one_dof` (which rebuilds A and the rotation of its quaternion).
@@ -323,14 +334,13 @@ def _twist_revolute(W, QV, CS, i, p, ivr, G, ax, sg, w, m):
     Wp = W[(_ROWS * p + 8) * BLOCK : _ROWS * (p + 1) * BLOCK]
     Wi = W[(_ROWS * i + 8) * BLOCK : _ROWS * (i + 1) * BLOCK]
     V = QV[ivr * BLOCK : (ivr + 1) * BLOCK]
+    Q = QV[iq * BLOCK : (iq + 1) * BLOCK]
     C0 = CS[:BLOCK]
     C1 = CS[BLOCK : 2 * BLOCK]
     if ax == 3:
         for t in range(m):
-            ch = C0[t]
-            sh = C1[t]
-            c = ch * ch - sh * sh
-            sn = sg * 2.0 * ch * sh
+            c, sn = _full_angle(Q[t], C0[t], C1[t], from_q)
+            sn = sg * sn
             T = _ad_inv_const(G, Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t],
                               Wp[4 * BLOCK + t], Wp[5 * BLOCK + t])
             vq = V[t]
@@ -342,10 +352,8 @@ def _twist_revolute(W, QV, CS, i, p, ivr, G, ax, sg, w, m):
             Wi[5 * BLOCK + t] = T[5] + w[5] * vq
     elif ax == 1:
         for t in range(m):
-            ch = C0[t]
-            sh = C1[t]
-            c = ch * ch - sh * sh
-            sn = sg * 2.0 * ch * sh
+            c, sn = _full_angle(Q[t], C0[t], C1[t], from_q)
+            sn = sg * sn
             T = _ad_inv_const(G, Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t],
                               Wp[4 * BLOCK + t], Wp[5 * BLOCK + t])
             vq = V[t]
@@ -357,10 +365,8 @@ def _twist_revolute(W, QV, CS, i, p, ivr, G, ax, sg, w, m):
             Wi[5 * BLOCK + t] = c * T[5] - sn * T[4] + w[5] * vq
     elif ax == 2:
         for t in range(m):
-            ch = C0[t]
-            sh = C1[t]
-            c = ch * ch - sh * sh
-            sn = sg * 2.0 * ch * sh
+            c, sn = _full_angle(Q[t], C0[t], C1[t], from_q)
+            sn = sg * sn
             T = _ad_inv_const(G, Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t],
                               Wp[4 * BLOCK + t], Wp[5 * BLOCK + t])
             vq = V[t]
@@ -373,10 +379,7 @@ def _twist_revolute(W, QV, CS, i, p, ivr, G, ax, sg, w, m):
     else:
         u0, u1, u2 = G[18], G[19], G[20]
         for t in range(m):
-            ch = C0[t]
-            sh = C1[t]
-            c = ch * ch - sh * sh
-            sn = 2.0 * ch * sh
+            c, sn = _full_angle(Q[t], C0[t], C1[t], from_q)
             e = 1.0 - c
             T = _ad_inv_const(G, Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t],
                               Wp[4 * BLOCK + t], Wp[5 * BLOCK + t])
@@ -591,8 +594,16 @@ def _node(W, QV, AS, i, p, kind, mode, iq, ivr, P, L1, scale, offset, pitch, vec
           axis_code, axis_sign, m, with_v):
     """Fill node i of the block (its m configurations) from its parent p."""
     Pt = _tuple8(P, i)
-    if kind == K_REVOLUTE and mode == 0 and not with_v:
+    if kind == K_REVOLUTE and mode == 0:
+        # the sincos inside the placement loop (no half-angle rows: with them stored too
+        # LLVM gave up vectorising it, too many rows to check for overlap), the twist
+        # loop takes cos θ, sin θ of q itself: 4–13 % less time per configuration with v
+        # than a separate sincos pass (panda, tiago_dual; one thread, measured)
         _place_revolute_q(W, QV, i, p, iq, Pt, _tuple8(L1, i), m)
+        if with_v:
+            w = (screw[i, 0], screw[i, 1], screw[i, 2], screw[i, 3], screw[i, 4], screw[i, 5])
+            _twist_revolute(W, QV, AS[: 2 * BLOCK], i, p, iq, ivr, _tuple21(G, i),
+                            axis_code[i], axis_sign[i], w, m, True)
         return
     if kind == K_REVOLUTE or kind == K_PRISMATIC:
         E = _tuple8(L1, i)
@@ -602,8 +613,8 @@ def _node(W, QV, AS, i, p, kind, mode, iq, ivr, P, L1, scale, offset, pitch, vec
         if with_v:
             w = (screw[i, 0], screw[i, 1], screw[i, 2], screw[i, 3], screw[i, 4], screw[i, 5])
             if kind == K_REVOLUTE:
-                _twist_revolute(W, QV, CS, i, p, ivr, _tuple21(G, i), axis_code[i],
-                                axis_sign[i], w, m)
+                _twist_revolute(W, QV, CS, i, p, iq, ivr, _tuple21(G, i), axis_code[i],
+                                axis_sign[i], w, m, False)
             else:
                 _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m)
         return
