@@ -114,3 +114,29 @@ def test_import_dualkin_does_not_import_numba():
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False"
+
+
+def test_pooled_results_are_never_overwritten_while_alive(poses):
+    """Results come from a buffer pool: a live result keeps its memory, a dropped one is
+    reused (same values as fresh arrays either way)."""
+    from dualkin.cayley import fast
+
+    v1 = cayley_inverse_fast(poses, 3)
+    keep = (v1.real.copy(), v1.dual.copy())
+    other = _poses(N, seed=7)
+    for _ in range(3):
+        v2 = cayley_inverse_fast(other, 3)
+        assert np.array_equal(v1.real, keep[0]) and np.array_equal(v1.dual, keep[1])
+    assert _rel(v2, cayley_inverse(other, 3, 0)) <= CAYLEY_FAST_REFERENCE
+    held = len(fast._POOL._items)
+    del v2
+    v3 = cayley_inverse_fast(other, 3)  # dropped results' buffers come back: none new
+    assert len(fast._POOL._items) == held
+    assert _rel(v3, cayley_inverse(other, 3, 0)) <= CAYLEY_FAST_REFERENCE
+    fast.set_pool_bytes(0)
+    try:
+        assert _rel(cayley_fast(v1, 3), cayley(v1, 3)) <= CAYLEY_FAST_REFERENCE
+    finally:
+        fast.set_pool_bytes(512 * 2**20)
+    with pytest.raises(ValueError, match="max_bytes"):
+        fast.set_pool_bytes(-1)

@@ -1,9 +1,9 @@
 """numba kernels of :mod:`dualkin.cayley.fast` (imports numba: loaded lazily by that module).
 
-Both loop over blocks of 64 poses with structure-of-arrays scratch, so that every inner
-loop is straight-line code over the block that LLVM vectorises (see
+Both loop over blocks of :data:`B` poses with structure-of-arrays scratch, so that every
+inner loop is straight-line code over the block that LLVM vectorises (see
 ``dualkin/bridge/fast/_fk.py`` for the rules followed), and claim blocks from an atomic
-counter so that several threads can share one call (``dualkin.bridge.fast._threads``).
+counter so that several threads can share one call (:mod:`dualkin._parallel`).
 """
 
 from __future__ import annotations
@@ -14,7 +14,9 @@ from numba import njit
 from .._jit import _FM, atan2_nonneg, prefer_wide_vectors, sincos
 from .._jit import atomic_add as _atomic_add
 
-B = 64
+#: poses per block: 256 was 5–15 % faster than 64 on 10⁶ poses (fewer per-block loop
+#: starts), 512 no faster than 256
+B = 256
 
 
 @njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")

@@ -10,7 +10,7 @@
 Both take :class:`~dualkin.algebra.DualVector` / :class:`~dualkin.quaternion.DualQuaternion`
 of any batch shape, or raw arrays (``real``, ``dual``) via :func:`cayley_arrays` /
 :func:`cayley_inverse_arrays`, and return the same types. They run the kernels of
-:mod:`dualkin.cayley._fast_kernels` (blocks of 64 poses, vectorised sincos/atan2 from
+:mod:`dualkin.cayley._fast_kernels` (blocks of 256 poses, vectorised sincos/atan2 from
 :mod:`dualkin._jit`, threads sharing the blocks) when numba is installed and the batch
 has at least :data:`MIN_BATCH` poses, else the reference functions. numba is never
 imported by ``import dualkin`` (tests/test_fast_conversions.py checks ``sys.modules``).
@@ -22,9 +22,12 @@ of the coordinates they come from (near a pole of the chart, n = 1 with |v| ~ 10
 dual part is a difference of terms of that size in both codes). Inputs are
 checked like the reference (unit dual quaternions, finite vectors) unless ``check=False``.
 
+Results come from a pool of dropped results' buffers (:class:`dualkin._buffers.BufferPool`,
+:func:`set_pool_bytes`), so that a new 10⁶-pose result does not pay the OS for fresh pages.
+
 Speed (``benchmarks/fk_kernel.py`` table 5, ``dualkin bench --cayley``; 10⁶ poses, n = 3,
 measured against SciPy's ``Rotation.from_mrp``/``as_mrp`` on 10⁶ rotations in the same
-run): inverse 15.0 vs 8.1 ms, forward 19.3 vs 32.2 ms.
+run): inverse 13.6–14.5 vs 9.1–9.8 ms, forward 16.3–16.9 vs 34 ms.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from .._buffers import BufferPool, aligned_empty
 from ..algebra import DualVector
 from ..quaternion import DualQuaternion
 from .polynomials import check_order
@@ -43,10 +47,25 @@ __all__ = [
     "cayley_fast",
     "cayley_inverse_arrays",
     "cayley_inverse_fast",
+    "set_pool_bytes",
 ]
 
 #: below this many poses the reference functions are used (kernel start-up dominates)
 MIN_BATCH = 256
+
+#: dropped results' buffers (arrays below 64 kB are not pooled): a fresh (10⁶, 4) result
+#: is 32 MB of new pages, which the OS faults in and zeroes (forward Cayley-3 of 10⁶ poses:
+#: 20 ms fresh, 16 ms pooled, measured)
+_POOL = BufferPool(max_bytes=512 * 2**20, min_bytes=2**16)
+
+
+def set_pool_bytes(max_bytes: int) -> None:
+    """Memory the pool of dropped result arrays may keep (default 512 MB; 0 turns it off)."""
+    _POOL.set_max_bytes(max_bytes)
+
+
+def _empty(N: int, width: int) -> np.ndarray:
+    return aligned_empty((N, width), pad_last=False, pool=_POOL)
 
 
 def _numba_ok() -> bool:
@@ -67,11 +86,18 @@ def _g_series(n: int) -> np.ndarray:
     return np.array([float(x) for x in c])
 
 
+def _block() -> int:
+    from ._fast_kernels import B
+
+    return B
+
+
 def _run_blocks(fn, args, n_items: int, threads: int | None):
     """Run a block kernel ``fn(*args, bad, sync, wait)`` over n_items, sharing threads."""
     from .. import _parallel
+    from ._fast_kernels import B
 
-    nb = (n_items + 63) // 64
+    nb = (n_items + B - 1) // B
     bad = np.zeros(max(nb, 1), dtype=np.int8)
     sync = np.zeros(2, dtype=np.int64)
     nt = _parallel.threads() if threads is None else int(threads)
@@ -102,13 +128,13 @@ def cayley_arrays(real, dual, n: int, *, threads: int | None = None):
         return q.real.reshape(batch + (4,)), q.dual.reshape(batch + (4,))
     from ._fast_kernels import cayley_forward
 
-    out_r = np.empty((N, 4))
-    out_d = np.empty((N, 4))
+    out_r = _empty(N, 4)
+    out_d = _empty(N, 4)
     bad = _run_blocks(cayley_forward, (a, a0, n, out_r, out_d), N, threads)
     if bad.any():
         from .transforms import cayley
 
-        rows = np.flatnonzero(np.repeat(bad, 64)[:N])
+        rows = np.flatnonzero(np.repeat(bad, _block())[:N])
         q = cayley(DualVector(a[rows], a0[rows]), n)  # raises the reference's error
         out_r[rows], out_d[rows] = q.real, q.dual
     return out_r.reshape(batch + (4,)), out_d.reshape(batch + (4,))
@@ -149,14 +175,14 @@ def cayley_inverse_arrays(real, dual, n: int, *, check: bool = True,
             return v.real.reshape(batch + (3,)), v.dual.reshape(batch + (3,))
     from ._fast_kernels import cayley_inverse_principal
 
-    out_r = np.empty((N, 3))
-    out_d = np.empty((N, 3))
+    out_r = _empty(N, 3)
+    out_d = _empty(N, 3)
     bad = _run_blocks(cayley_inverse_principal, (qr, qd, n, _g_series(n), out_r, out_d), N,
                       threads)
     if bad.any():
         from .transforms import cayley_inverse
 
-        rows = np.flatnonzero(np.repeat(bad, 64)[:N])
+        rows = np.flatnonzero(np.repeat(bad, _block())[:N])
         v = cayley_inverse(DualQuaternion(qr[rows], qd[rows]), n, 0)  # raises like the reference
         out_r[rows], out_d[rows] = v.real, v.dual
     return out_r.reshape(batch + (3,)), out_d.reshape(batch + (3,))
