@@ -210,7 +210,8 @@ def flatness_rows(robot: str = "panda", sizes=(1000, 10_000, 100_000, 1_000_000)
 
     ``ns_fk``: time inside the FK calls (kernel + input checks) per configuration, best of
     the rounds, ``ns_fk_median`` their median; ``rounds`` (at least: short runs get more,
-    up to 50 and about 0.1 s of calls in all, as ``timeit`` does; one round for N ≥ 10⁶);
+    up to 50 and about 0.1 s of calls in all, as ``timeit`` does; 3 at N = 10⁶, one
+    beyond, where q is sampled chunk by chunk);
     ``ns_total``: the whole chunked run (best round) including the copy of the kept
     placements, and beyond N = 10⁶ (``sampled_in_run``) the sampling of q chunk by chunk
     (below, q is pre-generated).
@@ -234,7 +235,8 @@ def flatness_rows(robot: str = "panda", sizes=(1000, 10_000, 100_000, 1_000_000)
                 def v(a, b):
                     return random_velocities(model, b - a, rng=np.random.default_rng((1, a)))
         fk_times, best_total = [], float("inf")
-        for _ in range(max(rounds, min(50, 100_000 // n)) if n < 1_000_000 else 1):
+        k = max(rounds, min(50, 100_000 // n)) if n < 1_000_000 else (3 if n == 1_000_000 else 1)
+        for _ in range(k):
             res = forward_kinematics_chunked(dm, q, v, n=n, joints=[ee], backend="numba",
                                              progress=progress and n >= 1_000_000)
             fk_times.append(res.seconds_fk)
