@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 import pytest
-from tolerances import CAYLEY_FAST_REFERENCE, EXACT
+from tolerances import CAYLEY_FAST_NEAR_UNIT, CAYLEY_FAST_REFERENCE, EXACT
 
 pytest.importorskip("numba")
 
@@ -140,3 +140,22 @@ def test_pooled_results_are_never_overwritten_while_alive(poses):
         fast.set_pool_bytes(512 * 2**20)
     with pytest.raises(ValueError, match="max_bytes"):
         fast.set_pool_bytes(-1)
+
+
+def test_unit_check_inside_the_kernel_names_the_first_pose_off(poses):
+    """The default check runs in the kernel's pass; a flagged pose is reported as the
+    reference reports it, defects within the tolerance pass, check=False skips it."""
+    from dualkin.quaternion.dual_quaternion import UNIT_TOLERANCE
+
+    r, d = poses.real.copy(), poses.dual.copy()
+    r[:5000] *= 1.0 + 0.3 * UNIT_TOLERANCE  # inside the tolerance: accepted as unit
+    v = cayley_inverse_fast(DualQuaternion._new(r, d), 3)
+    assert _rel(v, cayley_inverse(DualQuaternion._new(r, d), 3, 0)) <= CAYLEY_FAST_NEAR_UNIT
+    r[7777] *= 1.0 + 1e-6  # |r| off in one pose
+    with pytest.raises(ValueError, match=r"unit dual quaternion.*first at batch index \(7777,\)"):
+        cayley_inverse_fast(DualQuaternion._new(r, d), 3)
+    cayley_inverse_arrays(r, d, 3, check=False)  # no check: no error
+    r[7777] = poses.real[7777]
+    d[12345] += 1e-6 * r[12345]  # <r, s> ≠ 0 in another
+    with pytest.raises(ValueError, match=r"first at batch index \(12345,\)"):
+        cayley_inverse_fast(DualQuaternion._new(r, d), 3)

@@ -88,6 +88,9 @@ FAST_SINCOS_ULP = 2.0
 FAST_ATAN2_ULP = 3.0
 #: fast Cayley-n conversions against the reference (scale-relative)
 CAYLEY_FAST_REFERENCE = 1e-14
+#: the same for poses off the unit set by less than the unit tolerance (1e-9): the two codes
+#: differ to first order in the defect there (measured 2.9e-10 at a defect of 3e-10)
+CAYLEY_FAST_NEAR_UNIT = 1e-8
 #: fast tangent operators (dualkin.kinematics.fast) against the numpy reference
 #: (scale-relative); near the reference's singular sets and for shadow coordinates times the
 #: condition number κ of the reference's own evaluation (tests/test_fast_tangent.py)

@@ -231,15 +231,27 @@ def _store_aos(O, yr, yd, s0, m):
 _SMALL = 0.01  # below this half-angle the dual coefficient g uses its series
 
 
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+def _not_unit(w, x, y, z, wd, xd, yd, zd, tol):
+    """2 if r + εs is not unit within ``tol`` (no check for tol < 0), else 0; no sqrt."""
+    rr = w * w + x * x + y * y + z * z
+    rs = w * wd + x * xd + y * yd + z * zd
+    ss = wd * wd + xd * xd + yd * yd + zd * zd
+    off = (abs(rr - 1.0) > tol) | (rs * rs > tol * tol * max(1.0, ss))
+    return 2 if (off & (tol >= 0.0)) else 0
+
+
 @njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
-def cayley_inverse_principal(qr, qd, n, g_series, out_r, out_d, bad, sync, wait):
+def cayley_inverse_principal(qr, qd, n, g_series, tol, out_r, out_d, bad, sync, wait):
     """Principal-branch Cayley-n coordinates of unit dual quaternions ``(N, 4)`` + ε``(N, 4)``.
 
     Canonical sign (w > 0, or the first non-zero of x, y, z > 0), then v = h(θ) **q** with
     θ = atan2(|q|, w): h = 1/w (n = 1), 1/(1 + w) (n = 2), tan(θ/n)/sin θ (n ≥ 3), and the
     dual part h **q**⁰ + h'(θ) θ⁰ **q** with h'(θ)θ⁰ = g(θ)(w⟨**q**, **q**⁰⟩ − |**q**|² w⁰),
-    g = h'/sin θ (its series ``g_series`` in θ² below θ = 0.01). ``bad[b] = 1`` for a block
-    with a pose on the branch's singular set (n = 1 at w = 0) or a non-finite result.
+    g = h'/sin θ (its series ``g_series`` in θ² below θ = 0.01). ``bad[b]`` bit 0 for a
+    block with a pose on the branch's singular set (n = 1 at w = 0) or a non-finite
+    result; with ``tol`` ≥ 0, bit 1 for one with a pose that is not unit:
+    | |r|² − 1 | > tol or |⟨r, s⟩| > tol·max(1, |s|) (``DualQuaternion.unit_defect``).
     """
     prefer_wide_vectors()
     N = qr.shape[0]
@@ -260,6 +272,7 @@ def cayley_inverse_principal(qr, qd, n, g_series, out_r, out_d, bad, sync, wait)
             for t in range(m):
                 w, x, y, z = S[t], S[B + t], S[2 * B + t], S[3 * B + t]
                 wd, xd, yd, zd = S[4 * B + t], S[5 * B + t], S[6 * B + t], S[7 * B + t]
+                badb |= _not_unit(w, x, y, z, wd, xd, yd, zd, tol)
                 first = x if x != 0.0 else (y if y != 0.0 else z)
                 f = -1.0 if ((w < 0.0) or (w == 0.0 and first < 0.0)) else 1.0
                 # v = q/w (n = 1, Gibbs) or q/(1 + w) (n = 2), dual division
@@ -281,6 +294,7 @@ def cayley_inverse_principal(qr, qd, n, g_series, out_r, out_d, bad, sync, wait)
             for t in range(m):
                 w, x, y, z = S[t], S[B + t], S[2 * B + t], S[3 * B + t]
                 wd, xd, yd, zd = S[4 * B + t], S[5 * B + t], S[6 * B + t], S[7 * B + t]
+                badb |= _not_unit(w, x, y, z, wd, xd, yd, zd, tol)
                 first = x if x != 0.0 else (y if y != 0.0 else z)
                 f = -1.0 if ((w < 0.0) or (w == 0.0 and first < 0.0)) else 1.0
                 w = f * w

@@ -153,7 +153,8 @@ def cayley_inverse_arrays(real, dual, n: int, *, check: bool = True,
     """Principal-branch Cayley-n coordinates of unit dual quaternions given as arrays.
 
     ``real``, ``dual`` ``(*batch, 4)`` (w, x, y, z); returns ``(v_real, v_dual)``
-    ``(*batch, 3)``. ``check`` verifies the inputs are unit (as the reference does).
+    ``(*batch, 3)``. ``check`` verifies the inputs are unit (as the reference does; in
+    the kernel's pass over them, the numpy check only runs to report a pose it flags).
     """
     n = check_order(n)
     real = np.asarray(real, dtype=np.float64)
@@ -162,27 +163,32 @@ def cayley_inverse_arrays(real, dual, n: int, *, check: bool = True,
     qr = np.ascontiguousarray(np.broadcast_to(real, batch + (4,)).reshape(-1, 4))
     qd = np.ascontiguousarray(np.broadcast_to(dual, batch + (4,)).reshape(-1, 4))
     N = qr.shape[0]
-    if check or N < MIN_BATCH or not _numba_ok():
+    if N < MIN_BATCH or not _numba_ok():
+        from ..quaternion import check_unit
+        from .transforms import cayley_inverse
+
         q = DualQuaternion(qr, qd)
         if check:
-            from ..quaternion import check_unit
-
             check_unit(q, "q")
-        if N < MIN_BATCH or not _numba_ok():
-            from .transforms import cayley_inverse
-
-            v = cayley_inverse(q, n, 0)
-            return v.real.reshape(batch + (3,)), v.dual.reshape(batch + (3,))
+        v = cayley_inverse(q, n, 0)
+        return v.real.reshape(batch + (3,)), v.dual.reshape(batch + (3,))
+    from ..quaternion.dual_quaternion import UNIT_TOLERANCE
     from ._fast_kernels import cayley_inverse_principal
 
     out_r = _empty(N, 3)
     out_d = _empty(N, 3)
-    bad = _run_blocks(cayley_inverse_principal, (qr, qd, n, _g_series(n), out_r, out_d), N,
-                      threads)
-    if bad.any():
+    # the kernel flags defects from just below the tolerance: check_unit then decides
+    tol = UNIT_TOLERANCE * (1.0 - 1e-6) if check else -1.0
+    bad = _run_blocks(cayley_inverse_principal,
+                      (qr, qd, n, _g_series(n), tol, out_r, out_d), N, threads)
+    if check and (bad & 2).any():
+        from ..quaternion import check_unit
+
+        check_unit(DualQuaternion(qr, qd), "q")  # raises naming the first pose off
+    if (bad & 1).any():
         from .transforms import cayley_inverse
 
-        rows = np.flatnonzero(np.repeat(bad, _block())[:N])
+        rows = np.flatnonzero(np.repeat(bad & 1, _block())[:N])
         v = cayley_inverse(DualQuaternion(qr[rows], qd[rows]), n, 0)  # raises like the reference
         out_r[rows], out_d[rows] = v.real, v.dual
     return out_r.reshape(batch + (3,)), out_d.reshape(batch + (3,))
