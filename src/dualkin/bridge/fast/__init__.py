@@ -51,6 +51,7 @@ __all__ = [
     "PackedModel",
     "STREAM_MIN_BYTES",
     "aligned_empty",
+    "block_step",
     "compare_with_reference",
     "empty_outputs",
     "forward_kinematics",
