@@ -139,3 +139,21 @@ def test_flagged_entries_in_evenly_split_blocks(panda):
     Qh[990, 4] = np.nan
     with pytest.raises(ValueError, match=r"q must be finite, but q\[990, 4\] = nan"):
         fast.forward_kinematics(dm, Qh, V[:n], backend="numba")
+
+
+def test_scratch_stays_off_the_model(panda):
+    """The threads' work arrays (MBs) are kept by id of the model, not on it: a model sent
+    to dask workers pickles without them, and they go when the model does."""
+    import gc
+    import pickle
+
+    dm, Q, V = panda
+    fresh = DualModel(load("panda", geometry=False).model, "panda")
+    before = len(pickle.dumps(fresh))
+    fast.run_kernel(fresh, Q, V, threads=2)
+    assert id(fresh) in fast._SCRATCH
+    assert len(pickle.dumps(fresh)) < before + 2**17  # the packed model only (≈ 50 kB)
+    key = id(fresh)
+    del fresh
+    gc.collect()
+    assert key not in fast._SCRATCH

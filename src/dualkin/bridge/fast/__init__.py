@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 import time
+import weakref
 
 import numpy as np
 
@@ -342,6 +343,8 @@ def _opts(with_v, frames, wait, stream, step) -> np.ndarray:
     if arr is None:
         arr = _OPTS[key] = np.array(key, dtype=np.int64)
     return arr
+
+
 _EMPTY2 = np.empty((0, 0))
 _EMPTY1 = np.empty(0)
 _OUT_NAMES = ("node placements", "node twists", "frame placements", "frame twists")
@@ -391,6 +394,12 @@ def _flatten_outputs(arrays, comps, objects, n, trusted=False):
     return flats, layout
 
 
+#: scratch stores by id of their model, dropped when the model is collected (not on the
+#: model itself: it would then be pickled with it, 44 MB for tiago_dual, to every dask
+#: worker; a WeakKeyDictionary lookup cost 1.5 µs a call)
+_SCRATCH: dict = {}
+
+
 def _scratch(fk, dm, nthreads: int) -> list:
     """Work arrays for one call: the caller's (from a free list), then one per helper.
 
@@ -402,10 +411,11 @@ def _scratch(fk, dm, nthreads: int) -> list:
     free list (so that calls from several Python threads at once never share one) and
     goes back when the call's lease is dropped.
     """
-    store = getattr(dm, "_fast_scratch", None)  # cached on the model, like its packing
+    store = _SCRATCH.get(id(dm))
     if store is None:
         store = {"sizes": (dm.nq, dm.nv, dm.n_nodes, dm.nframes), "free": [], "helpers": []}
-        dm._fast_scratch = store
+        _SCRATCH[id(dm)] = store
+        weakref.finalize(dm, _SCRATCH.pop, id(dm), None)
     free = store["free"]
     try:
         mine = free.pop()
