@@ -157,3 +157,31 @@ def test_scratch_stays_off_the_model(panda):
     del fresh
     gc.collect()
     assert key not in fast._SCRATCH
+
+
+def test_strided_arguments_are_never_published(panda):
+    """The helpers read published memory as dense arrays: a strided argument keeps the
+    call on the caller (all blocks, no helper), with the same results."""
+    dm, Q, V = panda
+    fk = fast._kernel_module()
+    wide = np.zeros((Q.shape[0], 2 * dm.nq))
+    wide[:, ::2] = Q
+    strided = wide[:, ::2]  # q with a column stride of 16 bytes
+    assert not strided.flags.c_contiguous
+    n = Q.shape[0]
+    step = fast.block_step(n, 2, BLOCK)
+    out = fast.empty_outputs(dm, n)
+    flats, layout = fast._flatten_outputs(out, (8, 6, 8, 6), (dm.n_nodes,) * 2 + (dm.nframes,) * 2, n)
+    scratch = fast._scratch(fk, dm, 2)
+    sync = np.zeros(3, dtype=np.int64)
+    slots = _parallel.acquire_slots(1)
+    try:
+        joined = fk.fk_shared(slots, scratch.helper_table(), strided, fast._EMPTY2,
+                              fast._opts(False, False, 1, False, step),
+                              fast._opts(False, False, 0, False, step),
+                              *fast.packed(dm).model_args(), *flats, layout,
+                              np.empty(-(-n // step), dtype=np.int8), sync, scratch[0])
+    finally:
+        _parallel.release_slots()
+    assert joined == 0 and sync[1] == -(-n // step)
+    assert np.array_equal(out[0], fast.run_kernel(dm, Q, threads=1)[0])

@@ -751,7 +751,8 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, 
     threads can run this function on the same arrays at once, each taking blocks until
     none is left (work sharing with no scheduler: a thread that starts late just takes
     fewer blocks); ``sync[1]`` counts finished blocks and with ``wait`` the caller spins
-    until every block is done; ``sync[2]`` counts flagged blocks (see ``flags``). Writes ``out_dq[i, :, k]`` (node i, 8 components),
+    until every block is done; ``sync[2]`` counts flagged blocks (see ``flags``). Writes
+    ``out_dq[i, :, k]`` (node i, 8 components),
     ``out_tw[i, :, k]`` (ω, v) with v, per frame ``out_f``/``out_ft`` with frames — each
     passed flattened to 1-d, its (object, component) element strides in ``layout`` int64
     ``[dq₀, dq₁, tw₀, tw₁, f₀, f₁, ft₀, ft₁]`` — and
@@ -924,6 +925,19 @@ def _put2(slot, k, arr):
 
 
 @njit(cache=True, nogil=True)
+def _dense1(a):
+    """Whether the 1-d array ``a`` is contiguous (what its published address means)."""
+    return a.shape[0] <= 1 or a.strides[0] == a.itemsize
+
+
+@njit(cache=True, nogil=True)
+def _dense2(a):
+    """Whether the 2-d array ``a`` is C-contiguous."""
+    return ((a.shape[1] <= 1 or a.strides[1] == a.itemsize)
+            and (a.shape[0] <= 1 or a.strides[0] == a.shape[1] * a.itemsize))
+
+
+@njit(cache=True, nogil=True)
 def _f1(slot, k):
     return carray(address_pointer(slot[k]), slot[k + 1], np.float64)
 
@@ -971,6 +985,7 @@ def _run_posted(slot):
 @njit(cache=True, nogil=True)
 def _publish(slot, q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, out_tw,
              out_f, out_ft, layout, flags, sync, scratch_address, scratch_size):
+    """Write the addresses and shapes of one job's arguments into ``slot`` from SLOT_ARGS."""
     k = _put2(slot, SLOT_ARGS, q)
     k = _put2(slot, k, v)
     k = _put1(slot, k, opts)
@@ -1001,10 +1016,16 @@ def fk_shared(slots, helper_scratch, q, v, opts, helper_opts, ints, reals, row_l
     ``slots``: int64 addresses of the helpers' job slots; ``helper_scratch`` int64
     ``(helpers, 2)``: address and size (doubles) of each helper's scratch. ``opts`` is
     this thread's (``wait`` set), ``helper_opts`` the helpers' (``wait`` clear); the other
-    arguments are those of ``fk_blocks`` and must be C-contiguous. Returns the number of
-    helpers that took part in the call.
+    arguments are those of ``fk_blocks`` (if one is not contiguous the call runs here
+    alone). Returns the number of helpers that took part in the call.
     """
     nh = slots.shape[0]
+    if not (_dense2(q) and _dense2(v) and _dense2(ints) and _dense2(reals) and _dense2(F)
+            and _dense2(units) and _dense1(opts) and _dense1(helper_opts)
+            and _dense1(row_limit) and _dense1(frame_node) and _dense1(out_dq)
+            and _dense1(out_tw) and _dense1(out_f) and _dense1(out_ft) and _dense1(layout)
+            and _dense1(flags) and _dense1(sync)):
+        nh = 0  # the helpers view published memory as dense arrays: run alone instead
     seqs = np.empty(nh, dtype=np.int64)
     for h in range(nh):
         slot = carray(address_pointer(slots[h]), SLOT_SIZE, np.int64)
