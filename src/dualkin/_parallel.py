@@ -75,10 +75,10 @@ def set_threads(n: int | None) -> None:
     _nthreads = n
 
 
-#: after a job, a helper spins this many rounds (≈ 25 ns each here: ≈ 0.5 ms) for the next
-#: one before it sleeps on its queue: back-to-back calls (a loop over chunks, a benchmark,
-#: an interleaved single-thread call) then find it awake, where a sleeping thread took
-#: 50–100 µs to join — a whole call at N = 10³
+#: after a job, a helper spins this many rounds (30–40 ns each here: 0.6–0.8 ms) for the
+#: next one before it sleeps on its queue: back-to-back calls (a loop over chunks, a
+#: benchmark, an interleaved single-thread call) then find it awake, where a sleeping
+#: thread took 50–100 µs to join — a whole call at N = 10³
 SPIN_ROUNDS = 20000
 
 
