@@ -49,16 +49,19 @@ def _owner_bytes(shape: tuple, pad_last: bool) -> int:
     return 8 * math.prod(_padded(shape, pad_last)) + STREAM_ALIGN
 
 
-def _view(owner: np.ndarray, shape: tuple, pad_last: bool) -> np.ndarray:
-    """The aligned float64 ``shape`` array inside the uint8 buffer ``owner``."""
+def _view(owner: np.ndarray, shape: tuple, pad_last: bool, owner_address=None) -> np.ndarray:
+    """The aligned float64 ``shape`` array inside the uint8 buffer ``owner``.
+
+    ``owner_address``: the owner's data pointer if known (reading it costs ≈ 3 µs).
+    """
     padded = _padded(shape, pad_last)
-    start = (-address(owner)) % STREAM_ALIGN
+    start = (-(address(owner) if owner_address is None else owner_address)) % STREAM_ALIGN
     full = np.ndarray(padded, dtype=np.float64, buffer=owner, offset=start)
     return full[..., : shape[-1]] if padded != shape else full
 
 
 def _check_shape(shape) -> tuple:
-    shape = tuple(int(x) for x in shape)
+    shape = tuple(map(int, shape))
     if not shape or min(shape) < 0:
         raise ValueError(f"shape must be a non-empty tuple of sizes >= 0, got {shape!r}")
     return shape
@@ -75,6 +78,7 @@ class BufferPool:
         self.max_bytes = int(max_bytes)
         self.min_bytes = int(min_bytes)
         self._items: list = []  # uint8 owners, most recently used last
+        self._addresses: dict = {}  # id(owner) -> its data pointer, for the owners in _items
         self._lock = threading.Lock()
 
     def _idle(self, k: int) -> bool:
@@ -94,13 +98,15 @@ class BufferPool:
                     return items[-1]
             new = np.empty(nbytes, dtype=np.uint8)
             items.append(new)
+            self._addresses[id(new)] = address(new)
             self._trim(keep=new)
             return new
 
     def empty(self, shape, pad_last: bool = True) -> np.ndarray:
         """:func:`aligned_empty` from this pool."""
         shape = _check_shape(shape)
-        return _view(self.owner(_owner_bytes(shape, pad_last)), shape, pad_last)
+        owner = self.owner(_owner_bytes(shape, pad_last))
+        return _view(owner, shape, pad_last, self._addresses.get(id(owner)))
 
     def idle_bytes(self) -> int:
         """Bytes held by the pool that no array uses."""
@@ -114,11 +120,13 @@ class BufferPool:
         while total > self.max_bytes and k < len(self._items):
             if self._items[k] is not keep and self._idle(k):
                 total -= self._items[k].nbytes
+                self._addresses.pop(id(self._items[k]), None)
                 del self._items[k]
             else:
                 k += 1
         if total > self.max_bytes and keep is not None:  # all in use: stop tracking the new one
             self._items = [o for o in self._items if o is not keep]
+            self._addresses.pop(id(keep), None)
 
     def set_max_bytes(self, max_bytes) -> None:
         """Change the budget; idle buffers beyond it are released at once."""
@@ -137,7 +145,7 @@ def aligned_empty(shape, *, pad_last: bool = True, pool: BufferPool | None = Non
     array is C-contiguous only when ``shape[-1]`` is a multiple of 8; without, the array is
     C-contiguous. ``pool``: take the buffer from it.
     """
-    shape = _check_shape(shape)
     if pool is not None:
-        return pool.empty(shape, pad_last)
+        return pool.empty(shape, pad_last)  # (checks the shape)
+    shape = _check_shape(shape)
     return _view(np.empty(_owner_bytes(shape, pad_last), dtype=np.uint8), shape, pad_last)
