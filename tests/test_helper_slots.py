@@ -172,16 +172,17 @@ def test_strided_arguments_are_never_published(panda):
     step = fast.block_step(n, 2, BLOCK)
     out = fast.empty_outputs(dm, n)
     flats, layout = fast._flatten_outputs(out, (8, 6, 8, 6), (dm.n_nodes,) * 2 + (dm.nframes,) * 2, n)
-    scratch = fast._scratch(fk, dm, 2)
+    mine, _, table, free = fast._scratch(fk, dm, 2)
     sync = np.zeros(3, dtype=np.int64)
     slots = _parallel.acquire_slots(1)
     try:
-        joined = fk.fk_shared(slots, scratch.helper_table(), strided, fast._EMPTY2,
+        joined = fk.fk_shared(slots, table, strided, fast._EMPTY2,
                               fast._opts(False, False, 1, False, step),
                               fast._opts(False, False, 0, False, step),
                               *fast.packed(dm).model_args(), *flats, layout,
-                              np.empty(-(-n // step), dtype=np.int8), sync, scratch[0])
+                              np.empty(-(-n // step), dtype=np.int8), sync, mine)
     finally:
         _parallel.release_slots()
+        free.append(mine)
     assert joined == 0 and sync[1] == -(-n // step)
     assert np.array_equal(out[0], fast.run_kernel(dm, Q, threads=1)[0])

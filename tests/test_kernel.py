@@ -136,6 +136,31 @@ def test_dispatch_batch_shapes_and_result_api(batch):
     assert np.allclose(J, ref.frame_jacobian(dm.nframes - 1, "world"), atol=1e-12, rtol=0)
 
 
+@pytest.mark.parametrize("q_batch, v_batch", [((4, 3), (3,)), ((), (5,)), ((6, 1), (1, 2)),
+                                              ((70,), (70,))], ids=str)
+def test_kernel_broadcasts_q_and_v_like_the_reference(q_batch, v_batch):
+    model, dm = _model("panda")
+    Q, V = _inputs(model, 80, seed=6)
+    Q = Q[: int(np.prod(q_batch, dtype=int))].reshape(q_batch + (dm.nq,))
+    V = V[: int(np.prod(v_batch, dtype=int))].reshape(v_batch + (dm.nv,))
+    ref = dm.forward_kinematics(Q, V)
+    res = dm.forward_kinematics(Q, V, backend="numba")
+    batch = np.broadcast_shapes(q_batch, v_batch)
+    assert res.batch_shape == ref.batch_shape == batch
+    for a, b in [(res.placements, ref.placements), (res.twists, ref.twists)]:
+        assert np.max(np.abs(a.real - b.real), initial=0.0) <= KERNEL_REFERENCE * 10
+        assert np.max(np.abs(a.dual - b.dual), initial=0.0) <= KERNEL_REFERENCE * 10
+
+
+def test_kernel_rejects_q_and_v_batches_that_do_not_broadcast():
+    model, dm = _model("panda")
+    Q, V = _inputs(model, 4, seed=7)
+    for backend in ("numpy", "numba"):
+        with pytest.raises(ValueError, match=r"q and v .* broadcast.* \(batch \(4,\)\).*"
+                                             r"\(batch \(3,\)\)"):
+            dm.forward_kinematics(Q, V[:3], backend=backend)
+
+
 def test_auto_backend_and_bad_backend():
     model, dm = _model("ur5")
     Q, _ = _inputs(model, 200)

@@ -15,7 +15,9 @@ numpy only (no numba, no pinocchio), shared by :mod:`dualkin.bridge.fast` (FK re
   buffers (uint8 owners) of the arrays it handed out, at most ``max_bytes`` in all, and
   reuses one only when its reference count shows that nothing refers to it any more
   (CPython: every numpy view, however derived, keeps the owner of its memory alive), so a
-  result still in use is never overwritten.
+  result still in use is never overwritten. It also keeps the last array it made in each
+  buffer and hands that same array out again for the same shape (building one cost
+  ≈ 2 µs a call), once neither it nor its buffer is referred to from outside.
 """
 
 from __future__ import annotations
@@ -67,6 +69,24 @@ def _check_shape(shape) -> tuple:
     return shape
 
 
+_SIZED: dict = {}
+
+
+def _sized(shape, pad_last: bool) -> tuple:
+    """(checked shape, buffer bytes) for ``shape``, remembered for the shapes seen last."""
+    try:
+        return _SIZED[shape, pad_last]
+    except (KeyError, TypeError):  # (TypeError: a list, say)
+        pass
+    checked = _check_shape(shape)
+    out = (checked, _owner_bytes(checked, pad_last))
+    if type(shape) is tuple:
+        if len(_SIZED) > 256:
+            _SIZED.clear()
+        _SIZED[shape, pad_last] = out
+    return out
+
+
 class BufferPool:
     """Buffers of dropped results, handed out again once nothing refers to them.
 
@@ -79,34 +99,66 @@ class BufferPool:
         self.min_bytes = int(min_bytes)
         self._items: list = []  # uint8 owners, most recently used last
         self._addresses: dict = {}  # id(owner) -> its data pointer, for the owners in _items
+        self._arrays: dict = {}  # id(owner) -> (shape, pad_last, the array last made in it)
         self._lock = threading.Lock()
 
     def _idle(self, k: int) -> bool:
-        """Whether the k-th buffer is referred to by nothing but the pool."""
-        # 2 = the pool's list and getrefcount's own argument
-        return sys.getrefcount(self._items[k]) <= 2
+        """Whether the k-th buffer is referred to by nothing but the pool (and its array)."""
+        made = self._arrays.get(id(self._items[k]))
+        if made is None:  # 2 = the pool's list and getrefcount's own argument
+            return sys.getrefcount(self._items[k]) <= 2
+        # + the kept array's base; the kept array: the tuple and the argument
+        return sys.getrefcount(self._items[k]) <= 3 and sys.getrefcount(made[2]) <= 2
+
+    def _forget(self, owner) -> None:
+        self._addresses.pop(id(owner), None)
+        self._arrays.pop(id(owner), None)
+
+    def _pooled(self, nbytes: int) -> bool:
+        return 0 < self.max_bytes and self.min_bytes <= nbytes <= self.max_bytes
+
+    def _take(self, nbytes: int) -> np.ndarray:
+        """An idle tracked buffer of ``nbytes`` or a new one (tracked if it fits); locked."""
+        items = self._items
+        for k in range(len(items) - 1, -1, -1):  # most recently used first
+            if items[k].nbytes == nbytes and self._idle(k):
+                if k != len(items) - 1:
+                    items.append(items.pop(k))
+                return items[-1]
+        new = np.empty(nbytes, dtype=np.uint8)
+        items.append(new)
+        self._addresses[id(new)] = address(new)
+        self._trim(keep=new)
+        return new
 
     def owner(self, nbytes: int) -> np.ndarray:
         """An idle uint8 buffer of ``nbytes`` bytes, or a new one (tracked if it fits)."""
-        if self.max_bytes <= 0 or nbytes < self.min_bytes or nbytes > self.max_bytes:
+        if not self._pooled(nbytes):
             return np.empty(nbytes, dtype=np.uint8)
         with self._lock:
-            items = self._items
-            for k in range(len(items)):  # (not enumerate: its tuple would hold a reference)
-                if items[k].nbytes == nbytes and self._idle(k):
-                    items.append(items.pop(k))
-                    return items[-1]
-            new = np.empty(nbytes, dtype=np.uint8)
-            items.append(new)
-            self._addresses[id(new)] = address(new)
-            self._trim(keep=new)
-            return new
+            return self._take(nbytes)
 
     def empty(self, shape, pad_last: bool = True) -> np.ndarray:
-        """:func:`aligned_empty` from this pool."""
-        shape = _check_shape(shape)
-        owner = self.owner(_owner_bytes(shape, pad_last))
-        return _view(owner, shape, pad_last, self._addresses.get(id(owner)))
+        """:func:`aligned_empty` from this pool.
+
+        A pooled buffer's array is made once per shape and handed out again (the same
+        object) each time the buffer is reused for that shape.
+        """
+        shape, nbytes = _sized(shape, pad_last)
+        if not self._pooled(nbytes):
+            return _view(np.empty(nbytes, dtype=np.uint8), shape, pad_last)
+        with self._lock:
+            owner = self._take(nbytes)
+            key = id(owner)
+            made = self._arrays.get(key)
+            if (made is not None and made[0] == shape and made[1] == pad_last
+                    and made[2].flags.writeable):  # (a user may have locked it)
+                return made[2]
+            address_ = self._addresses.get(key)
+            arr = _view(owner, shape, pad_last, address_)
+            if address_ is not None:  # (still tracked: not beyond the budget)
+                self._arrays[key] = (shape, pad_last, arr)
+            return arr
 
     def idle_bytes(self) -> int:
         """Bytes held by the pool that no array uses."""
@@ -120,13 +172,13 @@ class BufferPool:
         while total > self.max_bytes and k < len(self._items):
             if self._items[k] is not keep and self._idle(k):
                 total -= self._items[k].nbytes
-                self._addresses.pop(id(self._items[k]), None)
+                self._forget(self._items[k])
                 del self._items[k]
             else:
                 k += 1
         if total > self.max_bytes and keep is not None:  # all in use: stop tracking the new one
             self._items = [o for o in self._items if o is not keep]
-            self._addresses.pop(id(keep), None)
+            self._forget(keep)
 
     def set_max_bytes(self, max_bytes) -> None:
         """Change the budget; idle buffers beyond it are released at once."""

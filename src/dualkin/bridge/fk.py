@@ -289,14 +289,7 @@ def forward_kinematics(
         :class:`KinematicsResult`.
     """
     q = dm.check_configuration(q, non_unit)
-    batch = q.shape[:-1]
-    if v is not None:
-        v = dm.check_velocity(v)
-        if v.shape[:-1] != batch:
-            batch = np.broadcast_shapes(batch, v.shape[:-1])
-            v = np.broadcast_to(v, batch + (dm.nv,))
-    if q.shape[:-1] != batch:
-        q = np.broadcast_to(q, batch + (dm.nq,))
+    q, v, batch = dm.broadcast_batches(q, None if v is None else dm.check_velocity(v))
     n = math.prod(batch)
     chunk = int(chunk_size or DEFAULT_CHUNK_SIZE)
     if chunk < 1:

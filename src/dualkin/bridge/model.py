@@ -662,6 +662,24 @@ class DualModel:
             q[..., start : start + length] = block / norm[..., None]
         return q
 
+    def broadcast_batches(self, q: np.ndarray, v: np.ndarray | None) -> tuple:
+        """``(q, v, batch)``: checked q ``(*bq, nq)`` and v ``(*bv, nv)`` (or None) broadcast
+        to one batch shape (numpy's rules; views, no copies), or a ``ValueError`` naming
+        both batch shapes."""
+        batch = q.shape[:-1]
+        if v is None or v.shape[:-1] == batch:
+            return q, v, batch
+        try:
+            batch = np.broadcast_shapes(batch, v.shape[:-1])
+        except ValueError:
+            raise ValueError(
+                f"q and v must have batch shapes that broadcast (robot '{self.name}'), got q "
+                f"{shape_text(q.shape)} (batch {shape_text(q.shape[:-1])}) and v "
+                f"{shape_text(v.shape)} (batch {shape_text(v.shape[:-1])})"
+            ) from None
+        return (np.broadcast_to(q, batch + (self.nq,)), np.broadcast_to(v, batch + (self.nv,)),
+                batch)
+
     def check_velocity(self, v, *, finite: bool = True) -> np.ndarray:
         """v as float64 ``(*batch, nv)``, or a clear error naming nv and the robot.
 

@@ -216,13 +216,7 @@ def _prepare(dm, q, v, non_unit, finite=True):
     caller reports or handles them with the full check).
     """
     q = dm.check_configuration(q, non_unit, finite=finite, unit=finite)
-    if v is not None:
-        v = dm.check_velocity(v, finite=finite)
-        batch = np.broadcast_shapes(q.shape[:-1], v.shape[:-1])
-        v = np.broadcast_to(v, batch + (dm.nv,))
-        q = np.broadcast_to(q, batch + (dm.nq,))
-    else:
-        batch = q.shape[:-1]
+    q, v, batch = dm.broadcast_batches(q, None if v is None else dm.check_velocity(v, finite=finite))
     n = math.prod(batch)
     q2 = np.ascontiguousarray(q.reshape(n, dm.nq))
     v2 = None if v is None else np.ascontiguousarray(v.reshape(n, dm.nv))
@@ -253,8 +247,9 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
         out = empty_outputs(dm, n, velocities=with_v, frames=frames, pool=True)
     node_dq, node_tw, frame_dq, frame_tw = out
     used = [a for a in out if a is not None]
+    # arrays from empty_outputs are streamable by construction (checking costs 1 µs each)
     stream = (sum(a.nbytes for a in used) >= STREAM_MIN_BYTES
-              and all(streamable(a) for a in used))
+              and (trusted or all(streamable(a) for a in used)))
     nthreads = _threads.threads() if threads is None else int(threads)
     if n < PARALLEL_MIN_BATCH:
         nthreads = 1
@@ -277,25 +272,28 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
         flags,
         sync,
     )
-    scratch = _scratch(fk, dm, nthreads)
-    head = body[:2]
-    tail = body[3:]
-    caller = head + (_opts(with_v, frames, 1, stream, step),) + tail + (scratch[0],)
-    if nthreads > 1:
-        helper_opts = _opts(with_v, frames, 0, stream, step)
-        slots = _threads.acquire_slots(nthreads - 1)
-        if slots is not None:  # helpers get the job in their slots (no GIL, see _fk.fk_shared)
-            try:
-                _shared_module().fk_shared(slots, scratch.helper_table(), *head, caller[2],
-                                           helper_opts, *tail, scratch[0])
-            finally:
-                _threads.release_slots()
-        else:  # another thread's call holds the slots: share through Python jobs
-            helper = head + (helper_opts,) + tail
-            _threads.run_shared(fk.fk_blocks, [helper + (w,) for w in scratch[1:]], caller,
-                                nthreads)
-    else:
-        fk.fk_blocks(*caller)
+    mine, helpers, table, free = _scratch(fk, dm, nthreads)
+    try:
+        head = body[:2]
+        tail = body[3:]
+        caller = head + (_opts(with_v, frames, 1, stream, step),) + tail + (mine,)
+        if nthreads > 1:
+            helper_opts = _opts(with_v, frames, 0, stream, step)
+            slots = _threads.acquire_slots(nthreads - 1)
+            if slots is not None:  # helpers get the job in their slots (no GIL, _fk.fk_shared)
+                try:
+                    _shared_module().fk_shared(slots, table, *head, caller[2], helper_opts,
+                                               *tail, mine)
+                finally:
+                    _threads.release_slots()
+            else:  # another thread's call holds the slots: share through Python jobs
+                helper = head + (helper_opts,) + tail
+                _threads.run_shared(fk.fk_blocks, [helper + (w,) for w in helpers], caller,
+                                    nthreads)
+        else:
+            fk.fk_blocks(*caller)
+    finally:
+        free.append(mine)
     if sync[2]:
         _recompute_flagged(dm, q2, v2, flags, step, node_dq, node_tw, frame_dq, frame_tw)
     return node_dq, node_tw, frame_dq, frame_tw
@@ -370,7 +368,7 @@ def _flatten_outputs(arrays, comps, objects, n, trusted=False):
     :func:`dualkin.bridge.fast._fk.fk_blocks` indexes them by.
     """
     flats = []
-    layout = np.zeros(8, dtype=np.int64)
+    strides = [0] * 8
     for k, arr in enumerate(arrays):
         if arr is None:
             flats.append(_EMPTY1)
@@ -389,9 +387,18 @@ def _flatten_outputs(arrays, comps, objects, n, trusted=False):
         s0, s1 = arr.strides[0] // 8, arr.strides[1] // 8
         span = (shape[0] - 1) * s0 + (shape[1] - 1) * s1 + n if n else 0
         flats.append(_flat_view(arr, span))
-        layout[2 * k] = s0
-        layout[2 * k + 1] = s1
+        strides[2 * k] = s0
+        strides[2 * k + 1] = s1
+    key = tuple(strides)
+    layout = _LAYOUTS.get(key)
+    if layout is None:  # (a handful of distinct layouts occur: kept, never written to)
+        if len(_LAYOUTS) > 256:
+            _LAYOUTS.clear()
+        layout = _LAYOUTS[key] = np.array(key, dtype=np.int64)
     return flats, layout
+
+
+_LAYOUTS: dict = {}
 
 
 #: scratch stores by id of their model, dropped when the model is collected (not on the
@@ -400,20 +407,22 @@ def _flatten_outputs(arrays, comps, objects, n, trusted=False):
 _SCRATCH: dict = {}
 
 
-def _scratch(fk, dm, nthreads: int) -> list:
-    """Work arrays for one call: the caller's (from a free list), then one per helper.
+def _scratch(fk, dm, nthreads: int) -> tuple:
+    """Work arrays for one call: ``(caller's, helpers' list, helpers' table, free list)``.
 
     Each is made by :func:`~dualkin.bridge.fast._fk.new_scratch` (frames included) and
     kept between calls, per model: at 512 configurations per block it is 0.6–6 MB (22 MB
     with the frames of tiago_dual), which malloc would map and the OS zero on every call,
-    and node 0's rows are filled in once. A helper thread runs its jobs
-    one after the other, so helper k always gets the same array; the caller's comes from a
-    free list (so that calls from several Python threads at once never share one) and
-    goes back when the call's lease is dropped.
+    and node 0's rows are filled in once. A helper thread runs its jobs one after the
+    other, so helper k always gets the same array (the table: int64 ``(helpers, 2)``,
+    address and size in doubles of each, for :func:`~dualkin.bridge.fast._fk.fk_shared`);
+    the caller's is taken from the free list (so that calls from several Python threads at
+    once never share one) and must be appended to it again when the call is over.
     """
     store = _SCRATCH.get(id(dm))
     if store is None:
-        store = {"sizes": (dm.nq, dm.nv, dm.n_nodes, dm.nframes), "free": [], "helpers": []}
+        store = {"sizes": (dm.nq, dm.nv, dm.n_nodes, dm.nframes), "free": [], "helpers": [],
+                 "table": np.zeros((0, 2), dtype=np.int64)}
         _SCRATCH[id(dm)] = store
         weakref.finalize(dm, _SCRATCH.pop, id(dm), None)
     free = store["free"]
@@ -422,26 +431,13 @@ def _scratch(fk, dm, nthreads: int) -> list:
     except IndexError:
         mine = fk.new_scratch(*store["sizes"])
     helpers = store["helpers"]
-    while len(helpers) < nthreads - 1:
-        helpers.append(fk.new_scratch(*store["sizes"]))
+    if len(helpers) < nthreads - 1:
+        while len(helpers) < nthreads - 1:
+            helpers.append(fk.new_scratch(*store["sizes"]))
         store["table"] = np.array([[address(w), w.size] for w in helpers], dtype=np.int64)
-    return _Lease([mine] + helpers[: nthreads - 1], free, store.get("table"))
-
-
-class _Lease(list):
-    """The call's scratch arrays; the caller's goes back to the free list when dropped."""
-
-    def __init__(self, items, free, table=None):
-        super().__init__(items)
-        self._free = free
-        self._table = table
-
-    def helper_table(self) -> np.ndarray:
-        """int64 ``(helpers, 2)``: address and size (doubles) of each helper's scratch."""
-        return self._table[: len(self) - 1]
-
-    def __del__(self):
-        self._free.append(self[0])
+    if len(helpers) == nthreads - 1:
+        return mine, helpers, store["table"], free
+    return mine, helpers[: nthreads - 1], store["table"][: nthreads - 1], free
 
 
 def _recompute_flagged(dm, q2, v2, flags, block, node_dq, node_tw, frame_dq, frame_tw):
@@ -511,7 +507,10 @@ def forward_kinematics(
         from the kernel) — ``placements`` batch ``(*batch, njoints)`` == ``data.oMi``,
         ``twists`` == ``data.v``, ``frame_placements`` == ``data.oMf``.
     """
-    if resolve_backend(backend, _batch_size(dm, q, v)) == "numpy":
+    if backend == "numba":  # (the batch size is only needed to decide "auto")
+        if not numba_available():
+            raise ImportError(_NUMBA_HINT)
+    elif resolve_backend(backend, _batch_size(dm, q, v)) == "numpy":
         return reference_forward_kinematics(dm, q, v, non_unit=non_unit)
     # NaN/inf are found by the kernel's scan of its input (a separate pass here cost 10 %)
     q0, v0 = q, v
