@@ -186,3 +186,40 @@ def test_strided_arguments_are_never_published(panda):
         free.append(mine)
     assert joined == 0 and sync[1] == -(-n // step)
     assert np.array_equal(out[0], fast.run_kernel(dm, Q, threads=1)[0])
+
+
+def test_wake_brings_a_sleeping_helper_back_to_its_slot(monkeypatch):
+    import time
+
+    _parallel._ensure(1)
+    jobs, slot = _parallel._helpers[0]
+    monkeypatch.setattr(_parallel, "SPIN_ROUNDS", 0)
+    _parallel.wake(1)  # (if it was spinning: it now goes to sleep without spinning again)
+    deadline = time.monotonic() + 10.0
+    while (slot[_parallel.SLOT_STATE] != 0 or not jobs.empty()) and time.monotonic() < deadline:
+        time.sleep(0.001)
+    assert slot[_parallel.SLOT_STATE] == 0 and jobs.empty()  # asleep on its queue
+    monkeypatch.setattr(_parallel, "SPIN_ROUNDS", 2_000_000)
+    _parallel.wake(1)
+    while slot[_parallel.SLOT_STATE] != 1 and time.monotonic() < deadline:
+        time.sleep(0.0001)
+    assert slot[_parallel.SLOT_STATE] == 1  # spinning in its slot again
+
+
+@pytest.mark.parametrize("value, expected", [("", "150000"), ("0", "0"), (" 4000 ", "4000"),
+                                             ("-3", "ValueError"), ("many", "ValueError")])
+def test_spin_rounds_from_the_environment(value, expected):
+    import os
+    import subprocess
+    import sys
+
+    code = ("from dualkin import _parallel\n"
+            "print(_parallel.SPIN_ROUNDS)\n")
+    env = dict(os.environ, DUALKIN_SPIN_ROUNDS=value)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    if expected == "ValueError":
+        assert out.returncode != 0
+        assert "DUALKIN_SPIN_ROUNDS must be an int >= 0" in out.stderr and repr(value) in out.stderr
+    else:
+        assert out.returncode == 0, out.stderr
+        assert out.stdout.strip() == expected

@@ -34,6 +34,7 @@ __all__ = [
     "set_native_server",
     "set_threads",
     "threads",
+    "wake",
 ]
 
 #: a helper's job slot (int64): sequence numbers of the last job posted, accepted (by the
@@ -75,11 +76,28 @@ def set_threads(n: int | None) -> None:
     _nthreads = n
 
 
-#: after a job, a helper spins this many rounds (30–40 ns each here: 0.6–0.8 ms) for the
-#: next one before it sleeps on its queue: back-to-back calls (a loop over chunks, a
-#: benchmark, an interleaved single-thread call) then find it awake, where a sleeping
-#: thread took 50–100 µs to join — a whole call at N = 10³
-SPIN_ROUNDS = 20000
+def _spin_rounds_from_env(default: int) -> int:
+    text = os.environ.get("DUALKIN_SPIN_ROUNDS", "").strip()
+    if not text:
+        return default
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise ValueError(f"DUALKIN_SPIN_ROUNDS must be an int >= 0, got {text!r}")
+    return value
+
+
+#: after a job, a helper spins this many rounds (≈ 40 ns each here: 6 ms) for the next
+#: one before it sleeps on its queue, so that calls a few milliseconds apart find it awake
+#: (a loop over chunks, a benchmark interleaving a Pinocchio loop of 10³ calls). A
+#: sleeping thread took 50–100 µs to join — a whole call at N = 10³: after such a loop, a
+#: panda call on 10³ configurations took a median 188–218 µs with 0.7 ms of spin, 86–109
+#: µs with 6 ms (measured). GNU OpenMP's default is similar (GOMP_SPINCOUNT, 300 000
+#: spins). The environment variable ``DUALKIN_SPIN_ROUNDS`` sets it (0: sleep at once, for
+#: a machine whose cores are all busy with other work).
+SPIN_ROUNDS = _spin_rounds_from_env(150_000)
 
 
 def set_native_server(server) -> None:
@@ -141,6 +159,17 @@ def _ensure(nhelpers: int) -> list:
             _slot_addresses = np.array(
                 [s.__array_interface__["data"][0] for _, s in _helpers], dtype=np.int64)
         return _helpers[:nhelpers]
+
+
+def wake(nhelpers: int) -> None:
+    """Wake those of the first ``nhelpers`` helpers that sleep, without waiting for them.
+
+    A sleeping thread takes 50–100 µs to run again here; a caller that wakes the helpers
+    before it prepares its call (≈ 10 µs of Python) has them back that much sooner.
+    """
+    for jobs, slot in (_helpers[:nhelpers] if len(_helpers) >= nhelpers else _ensure(nhelpers)):
+        if slot[SLOT_STATE] == 0 and jobs.empty():
+            jobs.put(None)
 
 
 def acquire_slots(nhelpers: int):

@@ -239,6 +239,11 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     fk = _kernel_module()
     pm = packed(dm)
     n = q2.shape[0]
+    nthreads = _threads.threads() if threads is None else int(threads)
+    if n < PARALLEL_MIN_BATCH:
+        nthreads = 1
+    if nthreads > 1:
+        _threads.wake(nthreads - 1)  # a sleeping helper then wakes while this call is set up
     nn = dm.n_nodes
     nf = dm.nframes
     with_v = v2 is not None
@@ -250,9 +255,6 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     # arrays from empty_outputs are streamable by construction (checking costs 1 µs each)
     stream = (sum(a.nbytes for a in used) >= STREAM_MIN_BYTES
               and (trusted or all(streamable(a) for a in used)))
-    nthreads = _threads.threads() if threads is None else int(threads)
-    if n < PARALLEL_MIN_BATCH:
-        nthreads = 1
     step = block_step(n, nthreads, fk.BLOCK)
     nblocks = (n + step - 1) // step
     if nblocks < 2:
