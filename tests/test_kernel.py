@@ -317,6 +317,36 @@ def test_output_arrays_of_any_stride_and_bad_ones(monkeypatch):
                                      None))
 
 
+def test_reused_outputs_are_checked_once_per_call_kind_and_stay_right():
+    """An empty_outputs tuple keeps what its first call derived (views, layout) for the
+    next call of the same kind; another n, v or frames is checked anew; a shorter view
+    (the chunked driver's last chunk) and a locked array are handled."""
+    model, dm = _model("panda")
+    n = BLOCK + 40
+    Q, V = _inputs(model, n, seed=23)
+    Qc = dm.check_configuration(Q)
+    ref = reference(dm, Q, V)
+    out = fast.empty_outputs(dm, n, velocities=True, frames=True)
+    for _ in range(2):
+        out[0].fill(np.nan)
+        fast.run_kernel(dm, Qc, V, out=out)
+        assert _rel(out[0], ref._node_dq) <= KERNEL_REFERENCE
+        assert _rel(out[1], ref._node_twist) <= KERNEL_REFERENCE
+    assert list(out.prepared) == [(n, True, False)]
+    fast.run_kernel(dm, Qc, out=out, frames=True)  # another kind of call: its own entry
+    assert _rel(out[2], ref._frame_rows()) <= KERNEL_REFERENCE
+    assert len(out.prepared) == 2
+    short = out.trimmed(100)
+    assert short[0].shape == (dm.n_nodes, 8, 100) and np.shares_memory(short[0], out[0])
+    fast.run_kernel(dm, Qc[:100], V[:100], out=short)
+    assert _rel(short[1], ref._node_twist[:, :, :100]) <= KERNEL_REFERENCE
+    with pytest.raises(ValueError, match=r"out\[0\].*shape \(10, 8, 99\)"):
+        fast.run_kernel(dm, Qc[:99], out=short)  # the n of the call is checked
+    out[1].flags.writeable = False
+    with pytest.raises(ValueError, match=r"out\[1\] \(node twists\) must be a writeable"):
+        fast.run_kernel(dm, Qc, V, out=out)
+
+
 def test_aligned_buffers():
     a = fast.aligned_empty((3, 5, 13))
     assert a.shape == (3, 5, 13) and a.dtype == np.float64 and fast.streamable(a)

@@ -223,7 +223,7 @@ def forward_kinematics_chunked(
     res.frame_twists = alloc("frame_twists", fsel.size, 6, with_v)
     jnodes = dm.joint_node[jsel]
 
-    bufs = None
+    bufs = view = None
     if resolved == "numba":
         c = min(chunk_size, max(N, 1))
         # from the result pool: a buffer beyond glibc's mmap threshold would otherwise be
@@ -242,7 +242,8 @@ def forward_kinematics_chunked(
                     raise ValueError(f"{name}({a}, {b}) must give an array of {m} rows (m, n{name}),"
                                      f" got shape {x.shape}")
             if resolved == "numba":
-                view = tuple(None if x is None else x[..., :m] for x in bufs)
+                if view is None or m != view[0].shape[-1]:  # (a shorter last chunk)
+                    view = bufs.trimmed(m)
                 result = fast.forward_kinematics(dm, qc, vc, frames=want_frames,
                                                  non_unit=non_unit, backend="numba", out=view)
                 node_dq, node_tw = result._node_dq, result._node_twist

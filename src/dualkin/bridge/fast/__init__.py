@@ -251,19 +251,13 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     if trusted:
         out = empty_outputs(dm, n, velocities=with_v, frames=frames, pool=True)
     node_dq, node_tw, frame_dq, frame_tw = out
-    used = [a for a in out if a is not None]
-    # arrays from empty_outputs are streamable by construction (checking costs 1 µs each)
-    stream = (sum(a.nbytes for a in used) >= STREAM_MIN_BYTES
-              and (trusted or all(streamable(a) for a in used)))
+    flats, layout, stream = _prepared_outputs(out, n, nn, nf, with_v, frames, trusted)
     step = block_step(n, nthreads, fk.BLOCK)
     nblocks = (n + step - 1) // step
     if nblocks < 2:
         nthreads = 1
     flags = np.empty(nblocks, dtype=np.int8)
     sync = np.zeros(3, dtype=np.int64)  # blocks claimed, blocks done, blocks flagged
-    wanted = (node_dq, node_tw if with_v else None, frame_dq if frames else None,
-              frame_tw if (frames and with_v) else None)
-    flats, layout = _flatten_outputs(wanted, (8, 6, 8, 6), (nn, nn, nf, nf), n, trusted)
     body = (
         q2,
         v2 if with_v else _EMPTY2,
@@ -359,6 +353,29 @@ def _flat_view(arr, span):
         offset = arr.__array_interface__["data"][0] - base.__array_interface__["data"][0]
         return np.ndarray((span,), dtype=np.float64, buffer=base, offset=offset)
     return np.lib.stride_tricks.as_strided(arr, shape=(span,), strides=(8,))
+
+
+def _prepared_outputs(out, n, nn, nf, with_v, frames, trusted):
+    """``(flats, layout, stream)`` of the output arrays a call writes (checked unless
+    ``trusted``), kept in an :class:`~dualkin.bridge.fast.buffers.Outputs` for its next call
+    with the same n, v and frames (the arrays of a tuple cannot change)."""
+    key = (n, with_v, frames)
+    kept = getattr(out, "prepared", None)
+    if kept is not None:
+        hit = kept.get(key)
+        if hit is not None and all(a.flags.writeable for a in hit[3]):  # (a user may lock one)
+            return hit[:3]
+    node_dq, node_tw, frame_dq, frame_tw = out
+    wanted = (node_dq, node_tw if with_v else None, frame_dq if frames else None,
+              frame_tw if (frames and with_v) else None)
+    flats, layout = _flatten_outputs(wanted, (8, 6, 8, 6), (nn, nn, nf, nf), n, trusted)
+    used = [a for a in wanted if a is not None]
+    # arrays from empty_outputs are streamable by construction (checking costs 1 µs each)
+    stream = (sum(a.nbytes for a in used) >= STREAM_MIN_BYTES
+              and (trusted or all(streamable(a) for a in used)))
+    if kept is not None and not trusted:  # (a fresh result's tuple is dropped after the call)
+        kept[key] = (flats, layout, stream, used)
+    return flats, layout, stream
 
 
 def _flatten_outputs(arrays, comps, objects, n, trusted=False):

@@ -29,6 +29,7 @@ __all__ = [
     "POOL",
     "STREAM_ALIGN",
     "BufferPool",
+    "Outputs",
     "aligned_empty",
     "empty_outputs",
     "set_pool_bytes",
@@ -61,19 +62,34 @@ def set_pool_bytes(max_bytes: int) -> None:
     POOL.set_max_bytes(max_bytes)
 
 
+class Outputs(tuple):
+    """The tuple :func:`empty_outputs` returns: four arrays (or None), and what the kernel
+    derived from them for a call (their flat views, layout and whether to stream), kept so
+    that a loop that reuses them (the chunked driver) checks and derives it once."""
+
+    def __new__(cls, arrays):
+        obj = super().__new__(cls, arrays)
+        obj.prepared = {}
+        return obj
+
+    def trimmed(self, m: int) -> Outputs:
+        """The first m configurations of each array (views), for a shorter last chunk."""
+        return Outputs(None if a is None else a[..., :m] for a in self)
+
+
 def empty_outputs(dm, n: int, *, velocities: bool = False, frames: bool = False,
-                  pool: bool = False) -> tuple:
+                  pool: bool = False) -> Outputs:
     """The four output arrays of one kernel call on ``n`` configurations (streamable).
 
     ``(node_dq (n_nodes, 8, n), node_tw (n_nodes, 6, n) | None, frame_dq (nframes, 8, n) |
-    None, frame_tw (nframes, 6, n) | None)`` — the ``out`` argument of
-    :func:`dualkin.bridge.fast.run_kernel`. ``pool=True`` takes them from :data:`POOL`.
+    None, frame_tw (nframes, 6, n) | None)`` (an :class:`Outputs`) — the ``out`` argument
+    of :func:`dualkin.bridge.fast.run_kernel`. ``pool=True`` takes them from :data:`POOL`.
     """
     src = POOL if pool else None
     nn, nf = dm.n_nodes, dm.nframes
-    return (
+    return Outputs((
         aligned_empty((nn, 8, n), pool=src),
         aligned_empty((nn, 6, n), pool=src) if velocities else None,
         aligned_empty((nf, 8, n), pool=src) if frames else None,
         aligned_empty((nf, 6, n), pool=src) if (frames and velocities) else None,
-    )
+    ))
