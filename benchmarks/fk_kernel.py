@@ -82,7 +82,7 @@ def main(argv=None) -> int:
 
     if "flat" not in args.skip:
         print("\n3. cost against N (chunked driver, end-effector kept)")
-        print(f"{'robot':<11}{'N':>10}{'v':>3}{'chunk':>8}{'rounds':>7}{'ns fk':>9}{'median':>9}"
+        print(f"{'robot':<11}{'N':>10}{'v':>3}{'chunk':>8}{'samples':>8}{'ns fk':>9}{'median':>9}"
               f"{'ns total':>10}")
         sizes_flat = (1000, 10_000, 100_000, 1_000_000)
         rows = []
@@ -91,7 +91,7 @@ def main(argv=None) -> int:
                 for r in bench.flatness_rows(robot, sizes_flat, velocities=vel):
                     rows.append(r)
                     print(f"{robot:<11}{r['N']:>10}{'y' if vel else 'n':>3}{r['chunk']:>8}"
-                          f"{r['rounds']:>7}{r['ns_fk']:9.1f}{r['ns_fk_median']:9.1f}"
+                          f"{r['samples']:>8}{r['ns_fk']:9.1f}{r['ns_fk_median']:9.1f}"
                           f"{r['ns_total']:10.1f}", flush=True)
         report["flat"] = rows
 

@@ -88,3 +88,23 @@ def test_budget_drops_idle_buffers_and_their_arrays():
     pool.set_max_bytes(0)
     assert pool._items == [] and pool._arrays == {} and pool._addresses == {}
     assert pool.empty(SHAPE).shape == SHAPE  # unpooled from now on
+
+
+@pytest.mark.parametrize("pooled", [False, True])
+def test_flat_views_index_the_array_by_its_strides(pooled):
+    pool = _pool()
+    a, flat = aligned_empty(SHAPE, pool=pool if pooled else None, flat=True)
+    s0, s1 = a.strides[0] // 8, a.strides[1] // 8
+    a[...] = np.arange(a.size).reshape(SHAPE)
+    k, r, t = np.meshgrid(*(np.arange(s) for s in SHAPE), indexing="ij")
+    assert np.array_equal(flat[k * s0 + r * s1 + t], a)
+    assert flat.ndim == 1 and np.shares_memory(flat, a)
+    if pooled:
+        first = (id(a), id(flat))
+        del a, flat
+        b, g = pool.empty(SHAPE, flat=True)  # handed out again, with its flat view
+        assert (id(b), id(g)) == first
+        held = g
+        del b, g
+        c = pool.empty(SHAPE)  # the flat view is still held: its buffer is not idle
+        assert not np.shares_memory(c, held)

@@ -51,15 +51,16 @@ def _owner_bytes(shape: tuple, pad_last: bool) -> int:
     return 8 * math.prod(_padded(shape, pad_last)) + STREAM_ALIGN
 
 
-def _view(owner: np.ndarray, shape: tuple, pad_last: bool, owner_address=None) -> np.ndarray:
-    """The aligned float64 ``shape`` array inside the uint8 buffer ``owner``.
+def _view(owner: np.ndarray, shape: tuple, pad_last: bool, owner_address=None) -> tuple:
+    """``(array, flat)``: the aligned float64 ``shape`` array inside the uint8 buffer
+    ``owner``, and a 1-d view of all its elements and padding (C order, from its first).
 
     ``owner_address``: the owner's data pointer if known (reading it costs ≈ 3 µs).
     """
     padded = _padded(shape, pad_last)
     start = (-(address(owner) if owner_address is None else owner_address)) % STREAM_ALIGN
     full = np.ndarray(padded, dtype=np.float64, buffer=owner, offset=start)
-    return full[..., : shape[-1]] if padded != shape else full
+    return (full[..., : shape[-1]] if padded != shape else full), full.reshape(-1)
 
 
 def _check_shape(shape) -> tuple:
@@ -107,8 +108,10 @@ class BufferPool:
         made = self._arrays.get(id(self._items[k]))
         if made is None:  # 2 = the pool's list and getrefcount's own argument
             return sys.getrefcount(self._items[k]) <= 2
-        # + the kept array's base; the kept array: the tuple and the argument
-        return sys.getrefcount(self._items[k]) <= 3 and sys.getrefcount(made[2]) <= 2
+        # + the bases of the kept array and its flat view; each of those: the tuple and
+        # the argument
+        return (sys.getrefcount(self._items[k]) <= 4 and sys.getrefcount(made[2]) <= 2
+                and sys.getrefcount(made[3]) <= 2)
 
     def _forget(self, owner) -> None:
         self._addresses.pop(id(owner), None)
@@ -138,27 +141,27 @@ class BufferPool:
         with self._lock:
             return self._take(nbytes)
 
-    def empty(self, shape, pad_last: bool = True) -> np.ndarray:
-        """:func:`aligned_empty` from this pool.
+    def empty(self, shape, pad_last: bool = True, *, flat: bool = False):
+        """:func:`aligned_empty` from this pool (with ``flat``: ``(array, flat view)``).
 
         A pooled buffer's array is made once per shape and handed out again (the same
         object) each time the buffer is reused for that shape.
         """
         shape, nbytes = _sized(shape, pad_last)
         if not self._pooled(nbytes):
-            return _view(np.empty(nbytes, dtype=np.uint8), shape, pad_last)
+            made = _view(np.empty(nbytes, dtype=np.uint8), shape, pad_last)
+            return made if flat else made[0]
         with self._lock:
             owner = self._take(nbytes)
             key = id(owner)
             made = self._arrays.get(key)
-            if (made is not None and made[0] == shape and made[1] == pad_last
-                    and made[2].flags.writeable):  # (a user may have locked it)
-                return made[2]
-            address_ = self._addresses.get(key)
-            arr = _view(owner, shape, pad_last, address_)
-            if address_ is not None:  # (still tracked: not beyond the budget)
-                self._arrays[key] = (shape, pad_last, arr)
-            return arr
+            if (made is None or made[0] != shape or made[1] != pad_last
+                    or not made[2].flags.writeable):  # (a user may have locked it)
+                address_ = self._addresses.get(key)
+                made = (shape, pad_last) + _view(owner, shape, pad_last, address_)
+                if address_ is not None:  # (still tracked: not beyond the budget)
+                    self._arrays[key] = made
+            return (made[2], made[3]) if flat else made[2]
 
     def idle_bytes(self) -> int:
         """Bytes held by the pool that no array uses."""
@@ -189,15 +192,19 @@ class BufferPool:
             self._trim()
 
 
-def aligned_empty(shape, *, pad_last: bool = True, pool: BufferPool | None = None) -> np.ndarray:
+def aligned_empty(shape, *, pad_last: bool = True, pool: BufferPool | None = None,
+                  flat: bool = False):
     """An uninitialised float64 array of ``shape`` starting on a 64-byte boundary.
 
     The last axis is contiguous. With ``pad_last`` every other stride is a multiple of 64
     bytes too (the last axis is padded to a multiple of 8 elements in the buffer), so the
     array is C-contiguous only when ``shape[-1]`` is a multiple of 8; without, the array is
-    C-contiguous. ``pool``: take the buffer from it.
+    C-contiguous. ``pool``: take the buffer from it. ``flat``: return ``(array, flat)``,
+    flat a 1-d view of the array's elements and padding in C order from its first element
+    (what the kernels index by the array's strides).
     """
     if pool is not None:
-        return pool.empty(shape, pad_last)  # (checks the shape)
+        return pool.empty(shape, pad_last, flat=flat)  # (checks the shape)
     shape = _check_shape(shape)
-    return _view(np.empty(_owner_bytes(shape, pad_last), dtype=np.uint8), shape, pad_last)
+    made = _view(np.empty(_owner_bytes(shape, pad_last), dtype=np.uint8), shape, pad_last)
+    return made if flat else made[0]

@@ -117,11 +117,11 @@ def run(args) -> int:
         report["scaling"] = rows
     if args.flat:
         print(f"\ncost against N ({robots[0]}, chunked driver, end-effector kept, ns/config)")
-        print(f"{'N':>10}{'v':>4}{'chunk':>8}{'rounds':>7}{'fk':>10}{'fk med':>10}{'total':>10}")
+        print(f"{'N':>10}{'v':>4}{'chunk':>8}{'samples':>8}{'fk':>10}{'fk med':>10}{'total':>10}")
         rows = []
         for vel in (False, True):
             for r in bench.flatness_rows(robots[0], velocities=vel):
-                print(f"{r['N']:>10}{'y' if vel else 'n':>4}{r['chunk']:>8}{r['rounds']:>7}"
+                print(f"{r['N']:>10}{'y' if vel else 'n':>4}{r['chunk']:>8}{r['samples']:>8}"
                       f"{r['ns_fk']:10.1f}{r['ns_fk_median']:10.1f}{r['ns_total']:10.1f}",
                       flush=True)
                 rows.append(r)

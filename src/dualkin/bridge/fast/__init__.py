@@ -356,9 +356,15 @@ def _flat_view(arr, span):
 
 
 def _prepared_outputs(out, n, nn, nf, with_v, frames, trusted):
-    """``(flats, layout, stream)`` of the output arrays a call writes (checked unless
-    ``trusted``), kept in an :class:`~dualkin.bridge.fast.buffers.Outputs` for its next call
-    with the same n, v and frames (the arrays of a tuple cannot change)."""
+    """``(flats, layout, stream)`` of the output arrays a call writes, checked unless
+    ``trusted``.
+
+    An :class:`~dualkin.bridge.fast.buffers.Outputs` of :func:`empty_outputs` carries the
+    flat views and keeps the result for its next call with the same n, v and frames (the
+    arrays of a tuple cannot change; only their writeable flag is looked at again); its
+    arrays are aligned and padded by construction, so only their shapes are checked (at
+    that first call, 15–35 µs less than the full check in a chunked run, measured).
+    """
     key = (n, with_v, frames)
     kept = getattr(out, "prepared", None)
     if kept is not None:
@@ -368,14 +374,48 @@ def _prepared_outputs(out, n, nn, nf, with_v, frames, trusted):
     node_dq, node_tw, frame_dq, frame_tw = out
     wanted = (node_dq, node_tw if with_v else None, frame_dq if frames else None,
               frame_tw if (frames and with_v) else None)
-    flats, layout = _flatten_outputs(wanted, (8, 6, 8, 6), (nn, nn, nf, nf), n, trusted)
     used = [a for a in wanted if a is not None]
-    # arrays from empty_outputs are streamable by construction (checking costs 1 µs each)
-    stream = (sum(a.nbytes for a in used) >= STREAM_MIN_BYTES
-              and (trusted or all(streamable(a) for a in used)))
+    known = getattr(out, "flats", None)
+    if known is not None:  # (plain loops: generators cost ≈ 1 µs each here)
+        shapes = ((nn, 8, n), (nn, 6, n), (nf, 8, n), (nf, 6, n))
+        flats = [_EMPTY1, _EMPTY1, _EMPTY1, _EMPTY1]
+        strides = [(0, 0), (0, 0), (0, 0), (0, 0)]
+        nbytes = 0
+        for k in range(4):
+            a = wanted[k]
+            if a is None:
+                continue
+            if a.shape != shapes[k] or not a.flags.writeable:
+                known = None  # reported by the full check below
+                break
+            flats[k] = known[k]
+            st = a.strides
+            strides[k] = (st[0] // 8, st[1] // 8)
+            nbytes += a.nbytes
+    if known is not None:
+        layout = _layout(strides)
+        stream = nbytes >= STREAM_MIN_BYTES
+    else:  # (a wrong shape of an Outputs is reported here too)
+        flats, layout = _flatten_outputs(wanted, (8, 6, 8, 6), (nn, nn, nf, nf), n, trusted)
+        # arrays from empty_outputs are streamable by construction (checking costs 1 µs each)
+        stream = (sum(a.nbytes for a in used) >= STREAM_MIN_BYTES
+                  and (trusted or all(streamable(a) for a in used)))
     if kept is not None and not trusted:  # (a fresh result's tuple is dropped after the call)
         kept[key] = (flats, layout, stream, used)
     return flats, layout, stream
+
+
+def _layout(strides) -> np.ndarray:
+    """The kernel's int64 ``layout [s0, s1]×4`` for four (object, component) strides
+    (elements); a handful of distinct ones occur: kept, never written to."""
+    (a, b), (c, d), (e, f), (g, h) = strides
+    key = (a, b, c, d, e, f, g, h)
+    layout = _LAYOUTS.get(key)
+    if layout is None:
+        if len(_LAYOUTS) > 256:
+            _LAYOUTS.clear()
+        layout = _LAYOUTS[key] = np.array(key, dtype=np.int64)
+    return layout
 
 
 def _flatten_outputs(arrays, comps, objects, n, trusted=False):
@@ -387,7 +427,7 @@ def _flatten_outputs(arrays, comps, objects, n, trusted=False):
     :func:`dualkin.bridge.fast._fk.fk_blocks` indexes them by.
     """
     flats = []
-    strides = [0] * 8
+    strides = [(0, 0)] * 4
     for k, arr in enumerate(arrays):
         if arr is None:
             flats.append(_EMPTY1)
@@ -406,15 +446,8 @@ def _flatten_outputs(arrays, comps, objects, n, trusted=False):
         s0, s1 = arr.strides[0] // 8, arr.strides[1] // 8
         span = (shape[0] - 1) * s0 + (shape[1] - 1) * s1 + n if n else 0
         flats.append(_flat_view(arr, span))
-        strides[2 * k] = s0
-        strides[2 * k + 1] = s1
-    key = tuple(strides)
-    layout = _LAYOUTS.get(key)
-    if layout is None:  # (a handful of distinct layouts occur: kept, never written to)
-        if len(_LAYOUTS) > 256:
-            _LAYOUTS.clear()
-        layout = _LAYOUTS[key] = np.array(key, dtype=np.int64)
-    return flats, layout
+        strides[k] = (s0, s1)
+    return flats, _layout(strides)
 
 
 _LAYOUTS: dict = {}

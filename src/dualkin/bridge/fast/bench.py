@@ -205,14 +205,19 @@ def _sampler(model, seed: int):
 
 
 def flatness_rows(robot: str = "panda", sizes=(1000, 10_000, 100_000, 1_000_000),
-                  velocities: bool = False, rounds: int = 5, progress: bool = False) -> list:
+                  velocities: bool = False, rounds: int = 5, progress: bool = False,
+                  seed: int = 0) -> list:
     """Cost per configuration against N through the chunked driver (end-effector kept).
 
-    ``ns_fk``: time inside the FK calls (kernel + input checks) per configuration, best of
-    the rounds, ``ns_fk_median`` their median; ``rounds`` (at least: short runs get more,
-    up to 50 and about 0.1 s of calls in all, as ``timeit`` does; 3 at N = 10⁶, one
-    beyond, where q is sampled chunk by chunk);
-    ``ns_total``: the whole chunked run (best round) including the copy of the kept
+    The sizes up to 10⁶ are measured in the same rounds, in an order shuffled per round
+    (seeded), so that the machine's noise — which comes and goes over milliseconds here —
+    falls on every N alike; in each round a size of N < 10⁵ runs ``min(10, 10⁵ // N)``
+    times in a row (short runs need more samples, as ``timeit`` gives them), larger ones
+    once. Beyond 10⁶, q is sampled chunk by chunk and each size runs once, after the rest.
+
+    ``ns_fk``: time inside the FK calls (kernel + input checks) per configuration, best
+    of the samples, ``ns_fk_median`` their median, ``samples`` their number;
+    ``ns_total``: the whole chunked run (best sample) including the copy of the kept
     placements, and beyond N = 10⁶ (``sampled_in_run``) the sampling of q chunk by chunk
     (below, q is pre-generated).
     """
@@ -223,36 +228,49 @@ def flatness_rows(robot: str = "panda", sizes=(1000, 10_000, 100_000, 1_000_000)
     warm_up()
     model, dm = _load(robot)
     ee = len(dm.joint_names) - 1
-    rows = []
+    inputs = {}
     for n in sizes:
         if n <= 1_000_000:
-            q = random_configurations(model, n, rng=0)
-            v = random_velocities(model, n, rng=1) if velocities else None
+            inputs[n] = (random_configurations(model, n, rng=0),
+                         random_velocities(model, n, rng=1) if velocities else None)
         else:
-            q = _sampler(model, 0)
-            v = None
-            if velocities:
-                def v(a, b):
-                    return random_velocities(model, b - a, rng=np.random.default_rng((1, a)))
-        fk_times, best_total = [], float("inf")
-        k = max(rounds, min(50, 100_000 // n)) if n < 1_000_000 else (3 if n == 1_000_000 else 1)
-        for _ in range(k):
-            res = forward_kinematics_chunked(dm, q, v, n=n, joints=[ee], backend="numba",
-                                             progress=progress and n >= 1_000_000)
-            fk_times.append(res.seconds_fk)
-            best_total = min(best_total, res.seconds)
-        rows.append({
-            "robot": robot,
-            "N": n,
-            "velocities": velocities,
-            "chunk": res.chunk_size,
-            "ns_fk": 1e9 * min(fk_times) / n,
-            "ns_fk_median": 1e9 * float(np.median(fk_times)) / n,
-            "rounds": len(fk_times),
-            "ns_total": 1e9 * best_total / n,
-            "sampled_in_run": callable(q),
-        })
-    return rows
+            def v(a, b):
+                return random_velocities(model, b - a, rng=np.random.default_rng((1, a)))
+
+            inputs[n] = (_sampler(model, 0), v if velocities else None)
+    fk_times = {n: [] for n in sizes}
+    totals = {n: [] for n in sizes}
+    chunks = {}
+
+    def run(n):
+        q, v = inputs[n]
+        res = forward_kinematics_chunked(dm, q, v, n=n, joints=[ee], backend="numba",
+                                         progress=progress and n >= 1_000_000)
+        fk_times[n].append(res.seconds_fk)
+        totals[n].append(res.seconds)
+        chunks[n] = res.chunk_size
+
+    interleaved = [n for n in sizes if n <= 1_000_000]
+    rng = np.random.default_rng(seed)
+    for _ in range(rounds):
+        for i in rng.permutation(len(interleaved)):
+            n = interleaved[i]
+            for _ in range(min(10, 100_000 // n) if n < 100_000 else 1):
+                run(n)
+    for n in sizes:
+        if n > 1_000_000:
+            run(n)
+    return [{
+        "robot": robot,
+        "N": n,
+        "velocities": velocities,
+        "chunk": chunks[n],
+        "ns_fk": 1e9 * min(fk_times[n]) / n,
+        "ns_fk_median": 1e9 * float(np.median(fk_times[n])) / n,
+        "samples": len(fk_times[n]),
+        "ns_total": 1e9 * min(totals[n]) / n,
+        "sampled_in_run": n > 1_000_000,
+    } for n in sizes]
 
 
 _BIG_RUN = r"""

@@ -63,18 +63,26 @@ def set_pool_bytes(max_bytes: int) -> None:
 
 
 class Outputs(tuple):
-    """The tuple :func:`empty_outputs` returns: four arrays (or None), and what the kernel
-    derived from them for a call (their flat views, layout and whether to stream), kept so
-    that a loop that reuses them (the chunked driver) checks and derives it once."""
+    """The tuple :func:`empty_outputs` returns: four arrays (or None), with
 
-    def __new__(cls, arrays):
+    * ``flats``: a 1-d view of each array's buffer from its first element (what the
+      kernel indexes by the array's strides), or None for a tuple made otherwise;
+    * ``prepared``: what the kernel derived for a call (views, layout, whether to stream),
+      kept so that a loop that reuses the arrays (the chunked driver) derives it once.
+    """
+
+    def __new__(cls, arrays, flats=None):
         obj = super().__new__(cls, arrays)
+        obj.flats = flats
         obj.prepared = {}
         return obj
 
     def trimmed(self, m: int) -> Outputs:
         """The first m configurations of each array (views), for a shorter last chunk."""
-        return Outputs(None if a is None else a[..., :m] for a in self)
+        a0, a1, a2, a3 = self
+        return Outputs((a0[..., :m], None if a1 is None else a1[..., :m],
+                        None if a2 is None else a2[..., :m], None if a3 is None else a3[..., :m]),
+                       self.flats)
 
 
 def empty_outputs(dm, n: int, *, velocities: bool = False, frames: bool = False,
@@ -87,9 +95,12 @@ def empty_outputs(dm, n: int, *, velocities: bool = False, frames: bool = False,
     """
     src = POOL if pool else None
     nn, nf = dm.n_nodes, dm.nframes
-    return Outputs((
-        aligned_empty((nn, 8, n), pool=src),
-        aligned_empty((nn, 6, n), pool=src) if velocities else None,
-        aligned_empty((nf, 8, n), pool=src) if frames else None,
-        aligned_empty((nf, 6, n), pool=src) if (frames and velocities) else None,
-    ))
+    a0, f0 = aligned_empty((nn, 8, n), pool=src, flat=True)
+    a1 = f1 = a2 = f2 = a3 = f3 = None
+    if velocities:
+        a1, f1 = aligned_empty((nn, 6, n), pool=src, flat=True)
+    if frames:
+        a2, f2 = aligned_empty((nf, 8, n), pool=src, flat=True)
+        if velocities:
+            a3, f3 = aligned_empty((nf, 6, n), pool=src, flat=True)
+    return Outputs((a0, a1, a2, a3), (f0, f1, f2, f3))
