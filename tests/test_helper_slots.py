@@ -188,19 +188,21 @@ def test_strided_arguments_are_never_published(panda):
     assert np.array_equal(out[0], fast.run_kernel(dm, Q, threads=1)[0])
 
 
-def test_wake_brings_a_sleeping_helper_back_to_its_slot(monkeypatch):
+def test_acquiring_the_slots_brings_a_sleeping_helper_back(monkeypatch):
     import time
 
     _parallel._ensure(1)
     jobs, slot = _parallel._helpers[0]
     monkeypatch.setattr(_parallel, "SPIN_ROUNDS", 0)
-    _parallel.wake(1)  # (if it was spinning: it now goes to sleep without spinning again)
+    assert _parallel.acquire_slots(1) is not None  # (if it was spinning: it now goes to
+    _parallel.release_slots()  # sleep without spinning again)
     deadline = time.monotonic() + 10.0
     while (slot[_parallel.SLOT_STATE] != 0 or not jobs.empty()) and time.monotonic() < deadline:
         time.sleep(0.001)
     assert slot[_parallel.SLOT_STATE] == 0 and jobs.empty()  # asleep on its queue
     monkeypatch.setattr(_parallel, "SPIN_ROUNDS", 2_000_000)
-    _parallel.wake(1)
+    assert _parallel.acquire_slots(1) is not None  # wakes it
+    _parallel.release_slots()
     while slot[_parallel.SLOT_STATE] != 1 and time.monotonic() < deadline:
         time.sleep(0.0001)
     assert slot[_parallel.SLOT_STATE] == 1  # spinning in its slot again

@@ -34,7 +34,6 @@ __all__ = [
     "set_native_server",
     "set_threads",
     "threads",
-    "wake",
 ]
 
 #: a helper's job slot (int64): sequence numbers of the last job posted, accepted (by the
@@ -159,17 +158,6 @@ def _ensure(nhelpers: int) -> list:
             _slot_addresses = np.array(
                 [s.__array_interface__["data"][0] for _, s in _helpers], dtype=np.int64)
         return _helpers[:nhelpers]
-
-
-def wake(nhelpers: int) -> None:
-    """Wake those of the first ``nhelpers`` helpers that sleep, without waiting for them.
-
-    A sleeping thread takes 50–100 µs to run again here; a caller that wakes the helpers
-    before it prepares its call (≈ 10 µs of Python) has them back that much sooner.
-    """
-    for jobs, slot in (_helpers[:nhelpers] if len(_helpers) >= nhelpers else _ensure(nhelpers)):
-        if slot[SLOT_STATE] == 0 and jobs.empty():
-            jobs.put(None)
 
 
 def acquire_slots(nhelpers: int):

@@ -208,6 +208,9 @@ class FastKinematicsResult(KinematicsResult):
         return super()._frame_twist_ref_rows(ref)
 
 
+_F64 = np.dtype(np.float64)
+
+
 def _prepare(dm, q, v, non_unit, finite=True):
     """Checked, broadcast, C-contiguous ``(n, nq)`` / ``(n, nv)`` arrays and the batch shape.
 
@@ -215,6 +218,12 @@ def _prepare(dm, q, v, non_unit, finite=True):
     the kernel (:func:`run_kernel` raises :class:`_NonFinite` / :class:`_NonUnit` and the
     caller reports or handles them with the full check).
     """
+    if (not finite and type(q) is np.ndarray and q.dtype is _F64 and q.ndim == 2
+            and q.shape[1] == dm.nq and q.flags.c_contiguous and non_unit in ("warn", "raise")
+            and (v is None or (type(v) is np.ndarray and v.dtype is _F64
+                               and v.shape == (q.shape[0], dm.nv) and v.flags.c_contiguous))):
+        n = q.shape[0]  # the common case, what the checks below would return (3–8 µs less)
+        return q, v, q, v, (n,), n
     q = dm.check_configuration(q, non_unit, finite=finite, unit=finite)
     q, v, batch = dm.broadcast_batches(q, None if v is None else dm.check_velocity(v, finite=finite))
     n = math.prod(batch)
@@ -236,63 +245,61 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     this process); batches of fewer than :data:`PARALLEL_MIN_BATCH` run on the caller
     only. Inputs are not checked here: use :func:`forward_kinematics`.
     """
-    fk = _kernel_module()
-    pm = packed(dm)
+    fk = _FK if _FK is not None else _kernel_module()
     n = q2.shape[0]
     nthreads = _threads.threads() if threads is None else int(threads)
-    if n < PARALLEL_MIN_BATCH:
-        nthreads = 1
-    if nthreads > 1:
-        _threads.wake(nthreads - 1)  # a sleeping helper then wakes while this call is set up
-    nn = dm.n_nodes
-    nf = dm.nframes
     with_v = v2 is not None
-    trusted = out is None  # our own arrays: their layout needs no check
-    if trusted:
-        out = empty_outputs(dm, n, velocities=with_v, frames=frames, pool=True)
-    node_dq, node_tw, frame_dq, frame_tw = out
-    flats, layout, stream = _prepared_outputs(out, n, nn, nf, with_v, frames, trusted)
-    step = block_step(n, nthreads, fk.BLOCK)
-    nblocks = (n + step - 1) // step
-    if nblocks < 2:
-        nthreads = 1
-    flags = np.empty(nblocks, dtype=np.int8)
-    sync = np.zeros(3, dtype=np.int64)  # blocks claimed, blocks done, blocks flagged
-    body = (
-        q2,
-        v2 if with_v else _EMPTY2,
-        None,
-        *pm.model_args(),
-        *flats,
-        layout,
-        flags,
-        sync,
-    )
-    mine, helpers, table, free = _scratch(fk, dm, nthreads)
+    store = _store(dm)
+    plans = store["plans"]
+    plan = plans.get((n, nthreads))
+    if plan is None:
+        if len(plans) > 256:  # (many batch sizes: a dask array's blocks, say)
+            plans.clear()
+        plan = plans[n, nthreads] = _plan(fk, n, nthreads)
+    step, nblocks, nthreads = plan
+    # the slots first: a sleeping helper is woken there, and wakes while this call is set up
+    slots = _threads.acquire_slots(nthreads - 1) if nthreads > 1 else None
+    mine = None
     try:
-        head = body[:2]
-        tail = body[3:]
-        caller = head + (_opts(with_v, frames, 1, stream, step),) + tail + (mine,)
-        if nthreads > 1:
-            helper_opts = _opts(with_v, frames, 0, stream, step)
-            slots = _threads.acquire_slots(nthreads - 1)
-            if slots is not None:  # helpers get the job in their slots (no GIL, _fk.fk_shared)
-                try:
-                    _shared_module().fk_shared(slots, table, *head, caller[2], helper_opts,
-                                               *tail, mine)
-                finally:
-                    _threads.release_slots()
-            else:  # another thread's call holds the slots: share through Python jobs
-                helper = head + (helper_opts,) + tail
-                _threads.run_shared(fk.fk_blocks, [helper + (w,) for w in helpers], caller,
-                                    nthreads)
+        trusted = out is None  # our own arrays: their layout needs no check
+        if trusted:
+            out = empty_outputs(dm, n, velocities=with_v, frames=frames, pool=True)
+        node_dq, node_tw, frame_dq, frame_tw = out
+        flats, layout, stream = _prepared_outputs(out, n, dm.n_nodes, dm.nframes, with_v,
+                                                  frames, trusted)
+        flags = np.empty(nblocks, dtype=np.int8)
+        sync = np.zeros(3, dtype=np.int64)  # blocks claimed, blocks done, blocks flagged
+        head = (q2, v2 if with_v else _EMPTY2)
+        tail = store["model_args"] + (flats[0], flats[1], flats[2], flats[3], layout, flags,
+                                      sync)
+        mine, helpers, table, free = _scratch(fk, dm, nthreads, store)
+        if slots is not None:  # helpers get the job in their slots (no GIL, _fk.fk_shared)
+            _shared_module().fk_shared(slots, table, *head, _opts(with_v, frames, 1, stream, step),
+                                       _opts(with_v, frames, 0, stream, step), *tail, mine)
+        elif nthreads > 1:  # another thread's call holds the slots: share through Python jobs
+            helper = head + (_opts(with_v, frames, 0, stream, step),) + tail
+            caller = head + (_opts(with_v, frames, 1, stream, step),) + tail + (mine,)
+            _threads.run_shared(fk.fk_blocks, [helper + (w,) for w in helpers], caller,
+                                nthreads)
         else:
-            fk.fk_blocks(*caller)
+            fk.fk_blocks(*head, _opts(with_v, frames, 1, stream, step), *tail, mine)
     finally:
-        free.append(mine)
+        if slots is not None:
+            _threads.release_slots()
+        if mine is not None:
+            free.append(mine)
     if sync[2]:
         _recompute_flagged(dm, q2, v2, flags, step, node_dq, node_tw, frame_dq, frame_tw)
     return node_dq, node_tw, frame_dq, frame_tw
+
+
+def _plan(fk, n: int, nthreads: int) -> tuple:
+    """``(step, nblocks, threads)`` of a call on n configurations with nthreads threads."""
+    if n < PARALLEL_MIN_BATCH:
+        nthreads = 1
+    step = block_step(n, nthreads, fk.BLOCK)
+    nblocks = (n + step - 1) // step
+    return step, nblocks, (1 if nblocks < 2 else nthreads)
 
 
 class _NonFinite(ValueError):
@@ -459,7 +466,19 @@ _LAYOUTS: dict = {}
 _SCRATCH: dict = {}
 
 
-def _scratch(fk, dm, nthreads: int) -> tuple:
+def _store(dm) -> dict:
+    """What the kernel keeps per model (in :data:`_SCRATCH`, dropped with the model)."""
+    store = _SCRATCH.get(id(dm))
+    if store is None:
+        store = {"sizes": (dm.nq, dm.nv, dm.n_nodes, dm.nframes), "free": [], "helpers": [],
+                 "table": np.zeros((0, 2), dtype=np.int64), "plans": {},
+                 "model_args": packed(dm).model_args()}
+        _SCRATCH[id(dm)] = store
+        weakref.finalize(dm, _SCRATCH.pop, id(dm), None)
+    return store
+
+
+def _scratch(fk, dm, nthreads: int, store=None) -> tuple:
     """Work arrays for one call: ``(caller's, helpers' list, helpers' table, free list)``.
 
     Each is made by :func:`~dualkin.bridge.fast._fk.new_scratch` (frames included) and
@@ -471,12 +490,8 @@ def _scratch(fk, dm, nthreads: int) -> tuple:
     the caller's is taken from the free list (so that calls from several Python threads at
     once never share one) and must be appended to it again when the call is over.
     """
-    store = _SCRATCH.get(id(dm))
     if store is None:
-        store = {"sizes": (dm.nq, dm.nv, dm.n_nodes, dm.nframes), "free": [], "helpers": [],
-                 "table": np.zeros((0, 2), dtype=np.int64)}
-        _SCRATCH[id(dm)] = store
-        weakref.finalize(dm, _SCRATCH.pop, id(dm), None)
+        store = _store(dm)
     free = store["free"]
     try:
         mine = free.pop()
