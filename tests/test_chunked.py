@@ -112,3 +112,28 @@ def test_bad_inputs(panda):
         forward_kinematics_chunked(dm, Q, out={"joint_placements": np.empty((3, 1, 8))})
     with pytest.raises(KeyError):
         forward_kinematics_chunked(dm, Q, joints="no_such_joint")
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_chunks_report_bad_entries_and_normalise_unit_blocks(backend):
+    """A NaN in a later chunk is named; a non-unit quaternion is warned about and
+    normalised, as in one batch (a free-flyer robot)."""
+    from dualkin.bridge.model import NonUnitConfigurationWarning
+
+    model = load("solo12", geometry=False).model
+    dm = DualModel(model, "solo12")
+    Q = random_configurations(model, 600, rng=3)
+    start = 3  # the free-flyer's quaternion (qx, qy, qz, qw)
+    bad = Q.copy()
+    bad[450, start : start + 4] *= 1.5
+    with pytest.warns(NonUnitConfigurationWarning, match="norm"):
+        res = forward_kinematics_chunked(dm, bad, chunk_size=256, backend=backend)
+    good = Q.copy()
+    good[450, start : start + 4] = bad[450, start : start + 4] / 1.5
+    J = np.moveaxis(reference(dm, good)._node_dq[dm.joint_node], -1, 0)
+    assert np.max(np.abs(res.joint_placements - J)) <= KERNEL_REFERENCE * max(1.0, np.abs(J).max())
+    bad[520, 7] = np.nan
+    with pytest.raises(ValueError, match=r"configurations 512…599 \(indices in this message "
+                                         r"count from 512\): q must be finite, but q\[8, 7\]"):
+        with pytest.warns(NonUnitConfigurationWarning):  # (row 450, in the chunk before)
+            forward_kinematics_chunked(dm, bad, chunk_size=256, backend=backend)

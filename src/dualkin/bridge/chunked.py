@@ -22,6 +22,10 @@ of q (and v), plus the outputs asked for (``N·k·8·8`` bytes for k placements)
 configurations with the end-effector placement kept stay under 1 GB
 (``benchmarks/fk_scaling.py`` measures it).
 
+A bad entry of q or v raises the error of the batched call with the chunk's range in
+front: its indices (and those of a non-unit warning) count from the chunk's first
+configuration.
+
 ``progress=True`` shows a tqdm bar (``pip install tqdm``, in the ``fast`` extra) over the
 configurations; ``progress`` may also be a callable ``progress(done, total)``.
 """
@@ -241,20 +245,29 @@ def forward_kinematics_chunked(
                 if x is not None and (x.ndim != 2 or x.shape[0] != m):
                     raise ValueError(f"{name}({a}, {b}) must give an array of {m} rows (m, n{name}),"
                                      f" got shape {x.shape}")
-            if resolved == "numba":
-                if view is None or m != view[0].shape[-1]:  # (a shorter last chunk)
-                    view = bufs.trimmed(m)
-                result = fast.forward_kinematics(dm, qc, vc, frames=want_frames,
-                                                 non_unit=non_unit, backend="numba", out=view)
-                node_dq, node_tw = result._node_dq, result._node_twist
-                frame_dq, frame_tw = result._frame_dq, result._frame_tw
-            else:
-                result = fast.reference_forward_kinematics(dm, qc, vc, non_unit=non_unit)
-                node_dq = result._node_dq
-                node_tw = result._node_twist
-                frame_dq = result._frame_rows() if want_frames else None
-                frame_tw = (result._frame_twist_ref_rows("local")
-                            if (want_frames and with_v) else None)
+            try:
+                if resolved == "numba":
+                    if view is None or m != view[0].shape[-1]:  # (a shorter last chunk)
+                        view = bufs.trimmed(m)
+                    if reduce is None:  # the arrays only (a result object cost 2–5 µs a chunk)
+                        node_dq, node_tw, frame_dq, frame_tw = fast.kernel_arrays(
+                            dm, qc, vc, frames=want_frames, non_unit=non_unit, out=view)[4]
+                    else:
+                        result = fast.forward_kinematics(dm, qc, vc, frames=want_frames,
+                                                         non_unit=non_unit, backend="numba",
+                                                         out=view)
+                        node_dq, node_tw = result._node_dq, result._node_twist
+                        frame_dq, frame_tw = result._frame_dq, result._frame_tw
+                else:
+                    result = fast.reference_forward_kinematics(dm, qc, vc, non_unit=non_unit)
+                    node_dq = result._node_dq
+                    node_tw = result._node_twist
+                    frame_dq = result._frame_rows() if want_frames else None
+                    frame_tw = (result._frame_twist_ref_rows("local")
+                                if (want_frames and with_v) else None)
+            except (ValueError, TypeError) as exc:  # name the chunk: indices count from a
+                raise type(exc)(f"in the chunk of configurations {a}…{b - 1} (indices in this"
+                                f" message count from {a}): {exc}") from exc
             res.seconds_fk += time.perf_counter() - t0
             if res.joint_placements is not None:
                 res.joint_placements[a:b] = np.moveaxis(node_dq[jnodes], -1, 0)

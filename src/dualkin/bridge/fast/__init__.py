@@ -56,6 +56,7 @@ __all__ = [
     "compare_with_reference",
     "empty_outputs",
     "forward_kinematics",
+    "kernel_arrays",
     "numba_available",
     "packed",
     "resolve_backend",
@@ -579,11 +580,30 @@ def forward_kinematics(
             raise ImportError(_NUMBA_HINT)
     elif resolve_backend(backend, _batch_size(dm, q, v)) == "numpy":
         return reference_forward_kinematics(dm, q, v, non_unit=non_unit)
+    q, v, q2, batch, arrays, normalise = kernel_arrays(dm, q, v, frames=frames,
+                                                       non_unit=non_unit, out=out)
+    # normalise: q's unit blocks were normalised inside the kernel only (the result's q is
+    # normalised on demand)
+    return FastKinematicsResult(dm, batch, q, v, *arrays[:2], q2, *arrays[2:],
+                                normalise=normalise)
+
+
+def kernel_arrays(dm, q, v=None, *, frames: bool = False, non_unit: str = "warn", out=None):
+    """The kernel on checked inputs, without a result object: what
+    :func:`forward_kinematics` runs (the chunked driver calls it per chunk).
+
+    Returns ``(q, v, q2, batch, arrays, normalised_in_kernel)``: q and v checked and
+    broadcast, ``q2`` the ``(n, nq)`` rows the kernel read, ``arrays`` the four output
+    arrays of :func:`run_kernel`, and whether q's unit blocks were normalised only inside
+    the kernel (q itself not: see :class:`FastKinematicsResult`). Raises as
+    :func:`forward_kinematics` does (NaN/inf and wrong shapes or dtypes named; non-unit
+    blocks warned about or rejected, by ``non_unit``).
+    """
     # NaN/inf are found by the kernel's scan of its input (a separate pass here cost 10 %)
     q0, v0 = q, v
     q, v, q2, v2, batch, n = _prepare(dm, q, v, non_unit, finite=False)
     try:
-        node_dq, node_tw, frame_dq, frame_tw = run_kernel(dm, q2, v2, frames=frames, out=out)
+        arrays = run_kernel(dm, q2, v2, frames=frames, out=out)
     except _NonFinite:
         dm.check_configuration(q, non_unit)  # raises, naming the entry
         if v is not None:
@@ -591,11 +611,8 @@ def forward_kinematics(
         raise
     except _NonUnit:  # warn (or raise) as the reference does, then compute normalised q
         q, v, q2, v2, batch, n = _prepare(dm, q0, v0, non_unit)
-        node_dq, node_tw, frame_dq, frame_tw = run_kernel(dm, q2, v2, frames=frames, out=out)
-        return FastKinematicsResult(dm, batch, q, v, node_dq, node_tw, q2, frame_dq, frame_tw)
-    # q's unit blocks were normalised inside the kernel only: the result's q is on demand
-    return FastKinematicsResult(dm, batch, q, v, node_dq, node_tw, q2, frame_dq, frame_tw,
-                                normalise=True)
+        return q, v, q2, batch, run_kernel(dm, q2, v2, frames=frames, out=out), False
+    return q, v, q2, batch, arrays, True
 
 
 def warm_up() -> dict:
