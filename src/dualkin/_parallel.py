@@ -49,6 +49,7 @@ _helpers: list[tuple] = []  # (job queue, slot) per helper thread
 _slot_addresses = None  # int64 addresses of the helpers' slots
 _native_server = None
 _nthreads: int | None = None
+_acquired: dict = {}  # nhelpers -> (those helpers, their slots' addresses), for acquire_slots
 
 
 def default_threads() -> int:
@@ -169,11 +170,14 @@ def acquire_slots(nhelpers: int):
     if not _slots_lock.acquire(blocking=False):
         return None
     try:
-        helpers = _helpers[:nhelpers] if len(_helpers) >= nhelpers else _ensure(nhelpers)
-        for jobs, slot in helpers:
+        kept = _acquired.get(nhelpers)
+        if kept is None:
+            helpers = _ensure(nhelpers)
+            kept = _acquired[nhelpers] = (helpers, _slot_addresses[:nhelpers])
+        for jobs, slot in kept[0]:
             if slot[SLOT_STATE] == 0 and jobs.empty():  # asleep (or busy in Python)
                 jobs.put(None)
-        return _slot_addresses[:nhelpers]
+        return kept[1]
     except BaseException:
         _slots_lock.release()
         raise
@@ -190,6 +194,7 @@ def _reset_after_fork() -> None:  # threads do not survive fork()
     _lock = threading.Lock()
     _slots_lock = threading.Lock()
     _slot_addresses = None
+    _acquired.clear()
 
 
 if hasattr(os, "register_at_fork"):

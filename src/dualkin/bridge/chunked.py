@@ -248,7 +248,7 @@ def forward_kinematics_chunked(
             try:
                 if resolved == "numba":
                     if view is None or m != view[0].shape[-1]:  # (a shorter last chunk)
-                        view = bufs.trimmed(m)
+                        view = bufs if m == c else bufs.trimmed(m)
                     if reduce is None:  # the arrays only (a result object cost 2–5 µs a chunk)
                         node_dq, node_tw, frame_dq, frame_tw = fast.kernel_arrays(
                             dm, qc, vc, frames=want_frames, non_unit=non_unit, out=view)[4]
