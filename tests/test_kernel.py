@@ -347,6 +347,14 @@ def test_reused_outputs_are_checked_once_per_call_kind_and_stay_right():
         fast.run_kernel(dm, Qc, V, out=out)
 
 
+@pytest.mark.parametrize("bad", [0, -2, 1.5, True, "2"])
+def test_run_kernel_rejects_bad_thread_counts(bad):
+    model, dm = _model("ur5")
+    Qc = dm.check_configuration(_inputs(model, 300, seed=24)[0])
+    with pytest.raises(ValueError, match=r"threads must be an int >= 1 or None, got"):
+        fast.run_kernel(dm, Qc, threads=bad)
+
+
 def test_aligned_buffers():
     a = fast.aligned_empty((3, 5, 13))
     assert a.shape == (3, 5, 13) and a.dtype == np.float64 and fast.streamable(a)

@@ -248,7 +248,12 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     """
     fk = _FK if _FK is not None else _kernel_module()
     n = q2.shape[0]
-    nthreads = _threads.threads() if threads is None else int(threads)
+    if threads is None:
+        nthreads = _threads.threads()
+    elif isinstance(threads, (int, np.integer)) and not isinstance(threads, bool) and threads >= 1:
+        nthreads = int(threads)
+    else:
+        raise ValueError(f"threads must be an int >= 1 or None, got {threads!r}")
     with_v = v2 is not None
     store = _store(dm)
     plans = store["plans"]
