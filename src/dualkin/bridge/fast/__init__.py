@@ -27,6 +27,11 @@ reports both).
 
 The kernel and the reference agree to ≤ 1e-14 (scale-relative) on every robot of
 ``dualkin validate --all`` (tests/test_kernel.py; :func:`compare_with_reference`).
+
+Lower levels, for loops that call the kernel many times: :func:`kernel_arrays` (checked
+inputs, the output arrays, no result object; the chunked driver's per-chunk call),
+:func:`run_kernel` (already checked ``(n, nq)`` rows) and :func:`empty_outputs` (output
+arrays to reuse: a call checks their layout once, then only their writeable flag).
 """
 
 from __future__ import annotations
