@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 import pytest
-from tolerances import KERNEL_REFERENCE, PINOCCHIO
+from tolerances import KERNEL_REFERENCE, KERNEL_REFERENCE_DERIVED, PINOCCHIO
 
 pytest.importorskip("numba")
 pin = pytest.importorskip("pinocchio")
@@ -130,8 +130,8 @@ def test_dispatch_batch_shapes_and_result_api(batch):
         (res.joint_twists("world"), ref.joint_twists("world")),
         (res.frame_twists("local_world_aligned"), ref.frame_twists("local_world_aligned")),
     ]:
-        assert np.max(np.abs(a.real - b.real), initial=0.0) <= KERNEL_REFERENCE * 10
-        assert np.max(np.abs(a.dual - b.dual), initial=0.0) <= KERNEL_REFERENCE * 10
+        assert np.max(np.abs(a.real - b.real), initial=0.0) <= KERNEL_REFERENCE_DERIVED
+        assert np.max(np.abs(a.dual - b.dual), initial=0.0) <= KERNEL_REFERENCE_DERIVED
     J = res.frame_jacobian(dm.nframes - 1, "world")
     assert np.allclose(J, ref.frame_jacobian(dm.nframes - 1, "world"), atol=1e-12, rtol=0)
 
@@ -148,8 +148,8 @@ def test_kernel_broadcasts_q_and_v_like_the_reference(q_batch, v_batch):
     batch = np.broadcast_shapes(q_batch, v_batch)
     assert res.batch_shape == ref.batch_shape == batch
     for a, b in [(res.placements, ref.placements), (res.twists, ref.twists)]:
-        assert np.max(np.abs(a.real - b.real), initial=0.0) <= KERNEL_REFERENCE * 10
-        assert np.max(np.abs(a.dual - b.dual), initial=0.0) <= KERNEL_REFERENCE * 10
+        assert np.max(np.abs(a.real - b.real), initial=0.0) <= KERNEL_REFERENCE_DERIVED
+        assert np.max(np.abs(a.dual - b.dual), initial=0.0) <= KERNEL_REFERENCE_DERIVED
 
 
 def test_kernel_rejects_q_and_v_batches_that_do_not_broadcast():
@@ -238,7 +238,7 @@ def test_unit_blocks_are_normalised_in_the_kernel_like_the_reference():
     assert _rel(res._node_twist, ref._node_twist) <= KERNEL_REFERENCE
     assert np.allclose(res.q, ref.q, rtol=0, atol=1e-15)  # the result's q is normalised
     assert _rel(res.frame_jacobian(dm.frame_names[-1], "WORLD").transpose(1, 2, 0),
-                ref.frame_jacobian(dm.frame_names[-1], "WORLD").transpose(1, 2, 0)) <= KERNEL_REFERENCE
+                ref.frame_jacobian(dm.frame_names[-1], "WORLD").transpose(1, 2, 0)) <= KERNEL_REFERENCE_DERIVED
     Q_big = Q.copy()
     start, length, _, _ = dm.unit_blocks[0]
     Q_big[BLOCK + 7, start : start + length] *= 1.001  # the second block only

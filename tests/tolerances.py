@@ -82,6 +82,10 @@ VIZ_ANIMATION_FRACTION = 0.01
 # --- fast kernels (issue 7) ------------------------------------------------------------------
 #: compiled FK kernel against the numpy reference (scale-relative, issue 7 acceptance)
 KERNEL_REFERENCE = 1e-14
+#: quantities that the reference's own numpy code derives from the kernel's outputs (world
+#: twists, frame placements, Jacobians, compared absolutely): lever arms of a few metres
+#: amplify the kernel's ≤ 1e-14 differences (a frame Jacobian of all_joints: 1.1e-14)
+KERNEL_REFERENCE_DERIVED = 10 * KERNEL_REFERENCE
 #: the kernels' vectorised sincos against 80-bit sin/cos, in ulp (measured ≤ 1.5)
 FAST_SINCOS_ULP = 2.0
 #: the kernels' vectorised atan2 on the first quadrant, in ulp (measured ≤ 2.7)

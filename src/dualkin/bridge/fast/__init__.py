@@ -493,7 +493,7 @@ def _scratch(fk, dm, nthreads: int, store=None) -> tuple:
     """Work arrays for one call: ``(caller's, helpers' list, helpers' table, free list)``.
 
     Each is made by :func:`~dualkin.bridge.fast._fk.new_scratch` (frames included) and
-    kept between calls, per model: at 512 configurations per block it is 0.6–6 MB (22 MB
+    kept between calls, per model: at 528 configurations per block it is 0.6–6 MB (23 MB
     with the frames of tiago_dual), which malloc would map and the OS zero on every call,
     and node 0's rows are filled in once. A helper thread runs its jobs one after the
     other, so helper k always gets the same array (the table: int64 ``(helpers, 2)``,

@@ -51,12 +51,16 @@ from ..._parallel import (
     SLOT_SIZE,
 )
 
-#: configurations per block (compile-time constant). Measured on panda, talos_full and
-#: tiago_dual (benchmarks/README.md): 256 was 1.5–2× faster than 64 (longer vector loops,
-#: fewer per-node overheads, longer contiguous runs in the output rows) and 512 another
-#: 3–9 % faster than 256; each node's rows are copied out while still in cache, so the
-#: block's W may exceed L2 for large robots.
-BLOCK = 512
+#: configurations per block (compile-time constant), and the stride of the block's rows.
+#: Measured on panda, talos_full and tiago_dual (benchmarks/README.md): 256 was 1.5–2×
+#: faster than 64 (longer vector loops, fewer per-node overheads, longer contiguous runs in
+#: the output rows) and 512 another 3–9 % faster than 256; each node's rows are copied out
+#: while still in cache, so the block's W may exceed L2 for large robots. 528 = 512 + 16
+#: rather than 512: with rows exactly 4 kB apart every row's element t falls in the same
+#: L1 set (48 kB, 12 ways: 4 kB per way) and a node's loop streams 15–17 rows, more than
+#: the ways; rows 4224 B apart (still 64-byte multiples) were 3–7 % faster with two
+#: threads (panda with v, tiago_dual; alternating processes, medians).
+BLOCK = 528
 
 _ROWS = 14
 
@@ -790,7 +794,7 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, 
     G = reals[:, R_ADJ : R_ADJ + 21]
     axis_code = ints[:, I_AXIS]
     axis_sign = reals[:, R_AXIS_SIGN]
-    # the thread's scratch (reused across calls: at 512 configurations per block it is
+    # the thread's scratch (reused across calls: at 528 configurations per block it is
     # 0.3–3 MB, which malloc would map and the OS zero on every call): W first, so that
     # node 0's rows (set once by new_scratch) sit at the same place with or without v
     o1 = nn * _ROWS * BLOCK
@@ -839,7 +843,7 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, 
                   reals[i, R_SCALE], reals[i, R_OFFSET], reals[i, R_PITCH], vecs, screw, G,
                   axis_code, axis_sign, m, with_v)
             # copied out while the node's rows are still in L1 (a block's W of a large
-            # robot does not fit in L2: 102 nodes × 14 rows × 512 × 8 B = 5.8 MB)
+            # robot does not fit in L2: 102 nodes × 14 rows × 528 × 8 B = 6 MB)
             _put_rows(W, out_dq, L[0], L[1], i, a, m, 8, 0, stream)
             if with_v:
                 _put_rows(W, out_tw, L[2], L[3], i, a, m, 6, 8, stream)
