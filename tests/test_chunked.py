@@ -118,7 +118,7 @@ def test_bad_inputs(panda):
 def test_chunks_report_bad_entries_and_normalise_unit_blocks(backend):
     """A NaN in a later chunk is named; a non-unit quaternion is warned about and
     normalised, as in one batch (a free-flyer robot)."""
-    from dualkin.bridge.model import NonUnitConfigurationWarning
+    from dualkin.bridge.model import NonUnitConfigurationError, NonUnitConfigurationWarning
 
     model = load("solo12", geometry=False).model
     dm = DualModel(model, "solo12")
@@ -126,12 +126,20 @@ def test_chunks_report_bad_entries_and_normalise_unit_blocks(backend):
     start = 3  # the free-flyer's quaternion (qx, qy, qz, qw)
     bad = Q.copy()
     bad[450, start : start + 4] *= 1.5
-    with pytest.warns(NonUnitConfigurationWarning, match="norm"):
+    # the warning names the chunk (rows 256…511) and the row within it (450 − 256 = 194)
+    with pytest.warns(NonUnitConfigurationWarning,
+                      match=r"configurations 256…511 \(indices in this message count from 256\):"
+                            r" q\[3:7\], the quaternion .* \(first at batch index \(194,\)\);"
+                            r" it has been normalised") as record:
         res = forward_kinematics_chunked(dm, bad, chunk_size=256, backend=backend)
+    assert len(record) == 1
     good = Q.copy()
     good[450, start : start + 4] = bad[450, start : start + 4] / 1.5
     J = np.moveaxis(reference(dm, good)._node_dq[dm.joint_node], -1, 0)
     assert np.max(np.abs(res.joint_placements - J)) <= KERNEL_REFERENCE * max(1.0, np.abs(J).max())
+    with pytest.raises(NonUnitConfigurationError, match=r"configurations 256…511 .*"
+                                                        r"batch index \(194,\).*non_unit='raise'"):
+        forward_kinematics_chunked(dm, bad, chunk_size=256, backend=backend, non_unit="raise")
     bad[520, 7] = np.nan
     with pytest.raises(ValueError, match=r"configurations 512…599 \(indices in this message "
                                          r"count from 512\): q must be finite, but q\[8, 7\]"):

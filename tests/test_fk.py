@@ -16,7 +16,12 @@ from tolerances import FK_BATCH, FK_FINITE_DIFFERENCE, FK_PLACEMENT, FK_VELOCITY
 
 import dualkin as dk
 from dualkin.bridge.fk import KinematicsResult, Placements, Twists, motion_subspace
-from dualkin.bridge.model import DualModel, JointKind, NonUnitConfigurationWarning
+from dualkin.bridge.model import (
+    DualModel,
+    JointKind,
+    NonUnitConfigurationError,
+    NonUnitConfigurationWarning,
+)
 from dualkin.robots import load, random_configurations, random_velocities
 
 REFS = (
@@ -428,7 +433,7 @@ def test_non_unit_quaternion_is_normalised_with_a_warning(models):
     ref = dm.forward_kinematics(q)
     assert rel(res.placements.dual, ref.placements.dual) <= FK_BATCH
     assert np.array_equal(q_bad[3:7], q[3:7] * 1.3)  # the input is not modified
-    with pytest.raises(ValueError, match=r"norm 1\.3.*non_unit='raise'"):
+    with pytest.raises(NonUnitConfigurationError, match=r"norm 1\.3.*non_unit='raise'"):
         dm.forward_kinematics(q_bad, non_unit="raise")
     q_zero = q.copy()
     q_zero[3:7] = 0.0

@@ -220,7 +220,11 @@ def test_unit_blocks_are_normalised_in_the_kernel_like_the_reference():
     import warnings
 
     from dualkin.bridge.fast._fk import UNIT_TOLERANCE
-    from dualkin.bridge.model import UNIT_BLOCK_TOLERANCE, NonUnitConfigurationWarning
+    from dualkin.bridge.model import (
+        UNIT_BLOCK_TOLERANCE,
+        NonUnitConfigurationError,
+        NonUnitConfigurationWarning,
+    )
 
     assert UNIT_TOLERANCE == UNIT_BLOCK_TOLERANCE
     model, dm = _model("all_joints")  # free-flyer, spherical, unbounded and planar blocks
@@ -247,7 +251,7 @@ def test_unit_blocks_are_normalised_in_the_kernel_like_the_reference():
     with pytest.warns(NonUnitConfigurationWarning):
         ref = reference(dm, Q_big, V)
     assert _rel(res._node_dq, ref._node_dq) <= KERNEL_REFERENCE
-    with pytest.raises(ValueError, match="non_unit='raise'"):
+    with pytest.raises(NonUnitConfigurationError, match="non_unit='raise'"):
         fast.forward_kinematics(dm, Q_big, V, non_unit="raise", backend="numba")
     Q_big[3, start : start + length] = 0.0
     with pytest.raises(ValueError, match="is zero and cannot be normalised"):

@@ -22,7 +22,7 @@ from .conversions import (
 )
 from .fk import KinematicsResult, Placements, Twists, forward_kinematics
 from .jacobians import cayley_jacobian, frame_jacobian, joint_jacobian, joint_jacobians
-from .model import DualModel, JointKind, NonUnitConfigurationWarning
+from .model import DualModel, JointKind, NonUnitConfigurationError, NonUnitConfigurationWarning
 from .twists import (
     body_twist_from_motion,
     motion_from_body_twist,
@@ -52,6 +52,7 @@ __all__ = [
 __all__ += [
     "DualModel",
     "JointKind",
+    "NonUnitConfigurationError",
     "NonUnitConfigurationWarning",
     "forward_kinematics",
     "KinematicsResult",

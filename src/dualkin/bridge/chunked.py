@@ -23,8 +23,8 @@ configurations with the end-effector placement kept stay under 1 GB
 (``benchmarks/fk_scaling.py`` measures it).
 
 A bad entry of q or v raises the error of the batched call with the chunk's range in
-front: its indices (and those of a non-unit warning) count from the chunk's first
-configuration.
+front, and a non-unit block of q gets its warning (or error) the same way: the indices
+in the message count from the chunk's first configuration.
 
 ``progress=True`` shows a tqdm bar (``pip install tqdm``, in the ``fast`` extra) over the
 configurations; ``progress`` may also be a callable ``progress(done, total)``.
@@ -33,11 +33,12 @@ configurations; ``progress`` may also be a callable ``progress(done, total)``.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .model import DualModel
+from .model import DualModel, NonUnitConfigurationError, NonUnitConfigurationWarning
 
 __all__ = [
     "ChunkedResult",
@@ -149,6 +150,31 @@ def _progress_bar(progress, total: int):
     return bar, None
 
 
+def _chunk_fk(dm, qc, vc, backend, frames, view, with_result, non_unit):
+    """One chunk's FK: ``(node_dq, node_tw, frame_dq, frame_tw, result or None)``.
+
+    The chunked driver asks for ``non_unit="raise"`` first when the caller's policy is
+    "warn": a chunk with a non-unit block is then computed again with "warn" and its
+    warnings are given again with the chunk's range in front; the common case costs
+    nothing extra.
+    """
+    from . import fast
+
+    if backend == "numba":
+        if not with_result:  # the arrays only (a result object cost 2–5 µs a chunk)
+            return fast.kernel_arrays(dm, qc, vc, frames=frames, non_unit=non_unit,
+                                      out=view)[4] + (None,)
+        result = fast.forward_kinematics(dm, qc, vc, frames=frames, non_unit=non_unit,
+                                         backend="numba", out=view)
+        return (result._node_dq, result._node_twist, result._frame_dq, result._frame_tw,
+                result)
+    result = fast.reference_forward_kinematics(dm, qc, vc, non_unit=non_unit)
+    return (result._node_dq, result._node_twist,
+            result._frame_rows() if frames else None,
+            result._frame_twist_ref_rows("local") if (frames and vc is not None) else None,
+            result)
+
+
 def forward_kinematics_chunked(
     dm: DualModel,
     q,
@@ -245,26 +271,30 @@ def forward_kinematics_chunked(
                 if x is not None and (x.ndim != 2 or x.shape[0] != m):
                     raise ValueError(f"{name}({a}, {b}) must give an array of {m} rows (m, n{name}),"
                                      f" got shape {x.shape}")
+            if resolved == "numba" and (view is None or m != view[0].shape[-1]):
+                view = bufs if m == c else bufs.trimmed(m)  # (a shorter last chunk)
             try:
-                if resolved == "numba":
-                    if view is None or m != view[0].shape[-1]:  # (a shorter last chunk)
-                        view = bufs if m == c else bufs.trimmed(m)
-                    if reduce is None:  # the arrays only (a result object cost 2–5 µs a chunk)
-                        node_dq, node_tw, frame_dq, frame_tw = fast.kernel_arrays(
-                            dm, qc, vc, frames=want_frames, non_unit=non_unit, out=view)[4]
-                    else:
-                        result = fast.forward_kinematics(dm, qc, vc, frames=want_frames,
-                                                         non_unit=non_unit, backend="numba",
-                                                         out=view)
-                        node_dq, node_tw = result._node_dq, result._node_twist
-                        frame_dq, frame_tw = result._frame_dq, result._frame_tw
-                else:
-                    result = fast.reference_forward_kinematics(dm, qc, vc, non_unit=non_unit)
-                    node_dq = result._node_dq
-                    node_tw = result._node_twist
-                    frame_dq = result._frame_rows() if want_frames else None
-                    frame_tw = (result._frame_twist_ref_rows("local")
-                                if (want_frames and with_v) else None)
+                try:  # (non-unit blocks are reported here, with the chunk: see _chunk_fk)
+                    node_dq, node_tw, frame_dq, frame_tw, result = _chunk_fk(
+                        dm, qc, vc, resolved, want_frames, view, reduce is not None,
+                        "raise" if non_unit == "warn" else non_unit)
+                except NonUnitConfigurationError:
+                    if non_unit != "warn":
+                        raise
+                    # again, normalised, and its warnings given the chunk's range
+                    with warnings.catch_warnings(record=True) as caught:
+                        warnings.simplefilter("always", NonUnitConfigurationWarning)
+                        node_dq, node_tw, frame_dq, frame_tw, result = _chunk_fk(
+                            dm, qc, vc, resolved, want_frames, view, reduce is not None,
+                            "warn")
+                    for w in caught:
+                        if issubclass(w.category, NonUnitConfigurationWarning):
+                            warnings.warn(f"in the chunk of configurations {a}…{b - 1}"
+                                          f" (indices in this message count from {a}):"
+                                          f" {w.message}", w.category, stacklevel=2)
+                        else:
+                            warnings.warn_explicit(w.message, w.category, w.filename,
+                                                   w.lineno)
             except (ValueError, TypeError) as exc:  # name the chunk: indices count from a
                 raise type(exc)(f"in the chunk of configurations {a}…{b - 1} (indices in this"
                                 f" message count from {a}): {exc}") from exc

@@ -41,6 +41,7 @@ from ..quaternion import DualQuaternion
 __all__ = [
     "DualModel",
     "JointKind",
+    "NonUnitConfigurationError",
     "NonUnitConfigurationWarning",
     "UNIT_BLOCK_TOLERANCE",
 ]
@@ -53,6 +54,10 @@ UNIT_BLOCK_TOLERANCE = 1e-10
 
 class NonUnitConfigurationWarning(UserWarning):
     """A unit-norm block of q was not unit and has been normalised."""
+
+
+class NonUnitConfigurationError(ValueError):
+    """A unit-norm block of q is not unit and ``non_unit="raise"`` was asked for."""
 
 
 class JointKind(IntEnum):
@@ -619,7 +624,8 @@ class DualModel:
         (free-flyer and spherical quaternions (qx, qy, qz, qw), (cos θ, sin θ) of unbounded
         revolute and planar joints) are always normalised; if one's norm differs from 1 by
         more than ``UNIT_BLOCK_TOLERANCE`` (1e-10), ``non_unit="warn"`` (default) emits a
-        :class:`NonUnitConfigurationWarning` and ``non_unit="raise"`` raises ``ValueError``.
+        :class:`NonUnitConfigurationWarning` and ``non_unit="raise"`` raises
+        :class:`NonUnitConfigurationError` (a ``ValueError``).
         A zero block always raises. (Pinocchio itself uses such blocks unnormalised, which
         gives non-rigid placements.)
 
@@ -653,7 +659,7 @@ class DualModel:
                     f"{float(np.ravel(norm)[np.argmax(np.ravel(defect))]):.12g} ≠ 1{where}"
                 )
                 if non_unit == "raise":
-                    raise ValueError(msg + "; normalise it (non_unit='raise')")
+                    raise NonUnitConfigurationError(msg + "; normalise it (non_unit='raise')")
                 warnings.warn(
                     msg + "; it has been normalised (pass non_unit='raise' to reject)",
                     NonUnitConfigurationWarning,
