@@ -54,15 +54,20 @@ def _same(a, b):
 @pytest.mark.parametrize("nthreads", [2, 3, 5])
 @pytest.mark.parametrize("n", [8, 255, 256, 600, 1000, 1500, 2048, 5000, 100_003])
 def test_block_step_splits_evenly_in_whole_lines(n, nthreads):
+    """One block per thread in whole lines (8 configurations); several per thread in whole
+    runs of 32 (what the kernel streams from its loops), at most BLOCK − BLOCK mod 32."""
     step = fast.block_step(n, nthreads, BLOCK)
     nblocks = -(-n // step)
-    assert 8 <= step <= BLOCK and step % 8 == 0
+    one_each = n <= nthreads * BLOCK
+    unit = 8 if one_each else 32
+    cap = BLOCK if one_each else BLOCK - BLOCK % 32
+    assert 8 <= step <= cap and step % unit == 0
     assert (nblocks - 1) * step < n <= nblocks * step  # every configuration, no empty block
-    rounds = -(-n // (nthreads * BLOCK))
+    rounds = -(-n // (nthreads * cap))
     assert nblocks <= nthreads * rounds  # no thread gets a block more than it must
-    if n >= 8 * nthreads * rounds:  # shares differ by less than one line per block
-        assert nthreads * rounds * step - n < 8 * nthreads * rounds
-    assert fast.block_step(n, 1, BLOCK) == BLOCK
+    if n >= unit * nthreads * rounds:  # shares differ by less than one unit per block
+        assert nthreads * rounds * step - n < unit * nthreads * rounds
+    assert fast.block_step(n, 1, BLOCK) == BLOCK - BLOCK % 32
 
 
 def test_helpers_that_never_start_are_withdrawn(panda, monkeypatch):

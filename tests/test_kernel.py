@@ -270,15 +270,20 @@ def test_reused_output_arrays_are_overwritten():
     assert _rel(out[1], ref._node_twist) <= KERNEL_REFERENCE
 
 
-@pytest.mark.parametrize("name", ["all_joints", "talos"])
+@pytest.mark.parametrize("name,mimic", [("all_joints", False), ("talos", False),
+                                        ("tiago", False), ("panda", True)], ids=str)
 @pytest.mark.parametrize("threads", [1, 2])
-def test_streamed_stores_give_the_same_results(monkeypatch, name, threads):
+def test_streamed_stores_give_the_same_results(monkeypatch, name, mimic, threads):
     """Non-temporal row stores (aligned outputs) write exactly what ordinary stores write.
 
-    Two full blocks and a partial one whose length is not a multiple of the 8-element
-    lines (the tail is stored normally); frames and twists included.
+    One-dof nodes stream from their vector loops in runs of 32 configurations and store
+    the rest of a block normally; other nodes and frames are copied out with streamed
+    lines and a normal tail. Blocks of 512 and a partial one of 123 (one thread), of 288
+    and a last one of 283 (two), so that every path has a tail; every joint kind
+    (all_joints), revolute axes ±x, ±y, ±z (talos), unbounded revolute and prismatic
+    joints (tiago), mimic joints (panda+mimic); frames and twists included.
     """
-    model, dm = _model(name)
+    model, dm = _model(name, mimic)
     n = 2 * BLOCK + 91
     Q, V = _inputs(model, n, seed=21)
     Qc = dm.check_configuration(Q)

@@ -1,6 +1,7 @@
 """numba helpers for dualkin's compiled kernels (imports numba: import it lazily, never from
-``dualkin/__init__``): a vectorisable ``sincos`` and ``atan2``, ``fma``, and the
-wide-vector hint.
+``dualkin/__init__``): a vectorisable ``sincos`` and ``atan2``, ``fma``, the wide-vector
+hint, atomics and the helper threads' spin, non-temporal stores, and loads/stores declared
+independent to LLVM (scoped no-alias, :func:`row_load`).
 
 A vectorisable ``sincos``.
 
@@ -41,10 +42,14 @@ __all__ = [
     "atomic_cas",
     "cpu_relax",
     "fma",
+    "no_inline",
     "prefer_wide_vectors",
+    "row_load",
+    "row_store",
     "sincos",
     "sincos_array",
     "store_fence",
+    "stream_store",
     "stream_store8",
 ]
 
@@ -278,6 +283,107 @@ def stream_store8(typingctx, arr, offset, v0, v1, v2, v3, v4, v5, v6, v7):
             vec = builder.insert_element(vec, args[2 + k], ir.Constant(ir.IntType(32), k))
         store = builder.store(vec, builder.bitcast(ptr, vty.as_pointer()), align=STREAM_ALIGN)
         store.set_metadata("nontemporal", builder.module.add_metadata([ir.Constant(ir.IntType(32), 1)]))
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+# --- loads and stores whose independence LLVM is told (scoped no-alias) -----------------
+#
+# A loop that reads a parent's rows of the kernel's scratch, writes its node's rows and
+# streams them to the output touches 25–40 rows; LLVM cannot prove those rows apart (they
+# are views of one buffer at offsets known only at run time) and gives up vectorising such
+# a loop rather than check every pair at run time ("too many memory checks", "too many
+# SCEV assumptions"). The accesses below carry LLVM's scoped no-alias metadata instead:
+# each belongs to one of three scopes — ``read`` (loads), ``node`` (stores to the
+# scratch), ``out`` (streamed stores to a result array) — and is declared not to alias
+# the other two, so the loop vectorises with no run-time check at all.
+#
+# The promise, which the caller keeps: within one call of the function that uses them, no
+# ``read`` load touches memory that a ``node`` or ``out`` store of that call writes, and
+# ``node`` and ``out`` stores never touch the same memory. The metadata holds for the
+# whole function it ends up in, so such a function must also call :func:`no_inline`
+# (inlined into its caller, its promise would extend to the caller's other accesses).
+
+_SCOPE_NAMES = ("read", "node", "out")
+
+
+def _tag_scope(builder, inst, scope: str) -> None:
+    module = builder.module
+    domain = module.add_metadata([ir.MetaDataString(module, "dualkin.kernel.rows")])
+    scopes = {k: module.add_metadata([ir.MetaDataString(module, f"dualkin.kernel.{k}"), domain])
+              for k in _SCOPE_NAMES}
+    inst.set_metadata("alias.scope", module.add_metadata([scopes[scope]]))
+    inst.set_metadata("noalias", module.add_metadata([scopes[k] for k in _SCOPE_NAMES
+                                                      if k != scope]))
+
+
+def _element_pointer(context, builder, aryty, ary, idx):
+    data = context.make_array(aryty)(context, builder, ary).data
+    return builder.gep(data, [idx], inbounds=True)
+
+
+@intrinsic
+def row_load(typingctx, arr, idx):
+    """``arr.flat[idx]`` (a float64 of a contiguous buffer) in the scope ``read``.
+
+    No bounds check, no negative-index wraparound. See the scoped no-alias note above.
+    """
+    sig = types.float64(arr, types.intp)
+
+    def codegen(context, builder, signature, args):
+        value = builder.load(_element_pointer(context, builder, signature.args[0], *args),
+                             align=8)
+        _tag_scope(builder, value, "read")
+        return value
+
+    return sig, codegen
+
+
+@intrinsic
+def row_store(typingctx, arr, idx, value):
+    """``arr.flat[idx] = value`` (float64, contiguous buffer) in the scope ``node``."""
+    sig = types.void(arr, types.intp, types.float64)
+
+    def codegen(context, builder, signature, args):
+        ptr = _element_pointer(context, builder, signature.args[0], args[0], args[1])
+        _tag_scope(builder, builder.store(args[2], ptr, align=8), "node")
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def stream_store(typingctx, arr, idx, value):
+    """``arr.flat[idx] = value``, non-temporal, in the scope ``out``, inside a vector loop.
+
+    Meant for a loop over t (the innermost index, step 1) that LLVM vectorises with up to
+    8 doubles a vector and unrolls up to 4 times: the store is declared 64-byte aligned,
+    so that the vector stores become aligned non-temporal ones (``vmovntpd``, as
+    :func:`stream_store8`). The caller guarantees that element ``idx`` at the loop's first
+    t is 64-byte aligned and that the loop runs a multiple of 32 times (so every vector
+    store starts on a line and no scalar remainder is left), and calls
+    :func:`store_fence` before another thread reads the stores.
+    """
+    sig = types.void(arr, types.intp, types.float64)
+
+    def codegen(context, builder, signature, args):
+        ptr = _element_pointer(context, builder, signature.args[0], args[0], args[1])
+        store = builder.store(args[2], ptr, align=STREAM_ALIGN)
+        store.set_metadata("nontemporal", builder.module.add_metadata([ir.Constant(ir.IntType(32), 1)]))
+        _tag_scope(builder, store, "out")
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def no_inline(typingctx):
+    """Mark the calling function ``noinline`` (an LLVM attribute; see the note above)."""
+    sig = types.none()
+
+    def codegen(context, builder, signature, args):
+        builder.function.attributes.add("noinline")
         return context.get_dummy_value()
 
     return sig, codegen

@@ -330,19 +330,25 @@ PARALLEL_MIN_BATCH = 256
 STREAM_MIN_BYTES = 2 * 2**20
 
 def block_step(n: int, nthreads: int, block: int) -> int:
-    """Configurations per block for a batch of n on nthreads threads (a multiple of 8).
+    """Configurations per block for a batch of n on nthreads threads.
 
-    At most ``block``, and as equal as that allows over a number of blocks that is a
+    At most ``block`` (528: rows of the kernel's scratch are that far apart, see
+    ``_fk.BLOCK``), and as equal as that allows over a number of blocks that is a
     multiple of nthreads: N = 10³ on two threads is two blocks of 504 and 496 rather than
-    512 and 488, N = 1500 four of 376 rather than 512, 512, 476 (one thread doing two).
-    Shorter blocks cost more per configuration (per-node loop overheads: 64-configuration
-    blocks were 1.3–1.6× slower), so no more blocks than that.
+    528 and 472, N = 1500 four of 384 rather than 528, 528, 444 (one thread doing two).
+    A multiple of 8, and of 32 when each thread gets several blocks: the kernel streams a
+    block's results from its vector loops in runs of 32 configurations and stores the
+    rest normally (N = 10⁴ of panda and tiago_dual: blocks of 512 were 6–15 % faster than
+    of 504). Shorter blocks cost more per configuration (per-node loop overheads:
+    64-configuration blocks were 1.3–1.6× slower), so no more blocks than that.
     """
     if nthreads <= 1:
-        return block
-    rounds = -(-n // (nthreads * block))
-    step = -(-n // (nthreads * rounds))
-    return min(block, -(-step // 8) * 8)
+        return block - block % 32
+    if n <= nthreads * block:  # one block per thread
+        return min(block, -(-n // (8 * nthreads)) * 8)
+    cap = block - block % 32
+    rounds = -(-n // (nthreads * cap))
+    return min(cap, -(-n // (32 * nthreads * rounds)) * 32)
 
 
 _OPTS: dict = {}

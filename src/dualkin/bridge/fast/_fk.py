@@ -12,9 +12,13 @@ node i's 8 dual-quaternion components then 6 twist components (ω, v) in
 ``W[(14·i + row)·BLOCK + t]``. BLOCK is a compile-time constant, so all rows of one node
 sit at constant distances and LLVM needs few overlap checks per loop to vectorise it
 (the rules the loops follow are listed below ``_tuple8``): every per-node loop is
-straight-line code over t, its trig the branch-free :func:`dualkin._jit.sincos`. Each
-finished node is copied to the output arrays (node, component, batch) — the layout of the
-numpy reference (:mod:`dualkin.bridge.fk`) — while its rows are still in L1.
+straight-line code over t, its trig the branch-free :func:`dualkin._jit.sincos`. The
+output arrays are (node, component, batch) — the layout of the numpy reference
+(:mod:`dualkin.bridge.fk`). When they are laid out for non-temporal stores (large
+outputs), a one-dof node's loops write its rows there as they compute them, in runs of 32
+configurations (loads and stores declared independent to LLVM, :func:`dualkin._jit.row_load`,
+so that such a loop of 25–40 rows still vectorises); every other node is copied out
+after its loops, while its rows are still in L1.
 
 Per node (paper notation; DESIGN.md conventions): the local transform A = P ⊗ M_j(q) of
 the node (P its constant placement, M_j its joint motion), the world placement
@@ -36,9 +40,13 @@ from ..._jit import (
     address_pointer,
     atomic_cas,
     cpu_relax,
+    no_inline,
     prefer_wide_vectors,
+    row_load,
+    row_store,
     sincos,
     store_fence,
+    stream_store,
     stream_store8,
 )
 from ..._jit import atomic_add as _atomic_add
@@ -187,6 +195,31 @@ def _tuple21(a, k):
 #   two (real part, dual part).
 
 
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+def _store8(W, oi, out, base, s1, t, O):
+    """Rows oi + r·BLOCK of W and ``out[base + r·s1 + t]`` (streamed) = O[r], r < 8."""
+    for r in range(8):
+        row_store(W, oi + r * BLOCK + t, O[r])
+        stream_store(out, base + r * s1 + t, O[r])
+
+
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+def _store6(W, oi, out, base, s1, t, O):
+    """:func:`_store8` for the six twist rows."""
+    for r in range(6):
+        row_store(W, oi + r * BLOCK + t, O[r])
+        stream_store(out, base + r * s1 + t, O[r])
+
+
+@njit(cache=True, fastmath=_FM, error_model="numpy")
+def _copy_tail(W, src, out, base, s1, rows, t0, m):
+    """out[base + r·s1 + t] = W[src + r·BLOCK + t] for r < rows, t0 ≤ t < m (ordinary
+    stores: the configurations after the streamed loop's last multiple of 32)."""
+    for r in range(rows):
+        for t in range(t0, m):
+            out[base + r * s1 + t] = W[src + r * BLOCK + t]
+
+
 @njit(cache=True, fastmath=_FM, error_model="numpy")
 def _coef_one_dof(QV, CS, iq, kind, mode, scale, offset, m):
     """Rows c₀, c₁ of CS with A = c₀ P + c₁ (P ⊗ E₁): (cos θ/2, sin θ/2) or (1, x)."""
@@ -221,14 +254,36 @@ def _coef_one_dof(QV, CS, iq, kind, mode, scale, offset, m):
 
 
 @njit(cache=True, fastmath=_FM, error_model="numpy")
-def _place_one_dof(W, CS, i, p, Pt, E, m):
-    """oMᵢ = oM_p ⊗ (c₀ P + c₁ P⊗E₁)."""
+def _place_one_dof(W, CS, i, p, Pt, E, m, out, base, s1, stream):
+    """oMᵢ = oM_p ⊗ (c₀ P + c₁ P⊗E₁); streamed to ``out`` as well with ``stream``.
+
+    ``out``, ``base``, ``s1``: the output array (flat), the element of node i's first
+    component at the block's first configuration, the component stride (see
+    :func:`_copy_rows`). With ``stream`` the first ``m − m mod 32`` configurations are
+    computed by a loop that also writes ``out`` with non-temporal stores (scoped
+    no-alias accesses, :func:`dualkin._jit.row_load`), the rest as without and copied
+    out with ordinary stores; returns whether ``out`` was written (else the caller
+    copies the rows, :func:`_put_rows`).
+    """
     prefer_wide_vectors()
-    Wp = W[_ROWS * p * BLOCK : (_ROWS * p + 8) * BLOCK]
-    Wi = W[_ROWS * i * BLOCK : (_ROWS * i + 8) * BLOCK]
-    C0 = CS[:BLOCK]
-    C1 = CS[BLOCK : 2 * BLOCK]
-    for t in range(m):
+    no_inline()
+    op = _ROWS * p * BLOCK
+    oi = _ROWS * i * BLOCK
+    m32 = m - m % 32 if stream else 0
+    for t in range(m32):
+        c = row_load(CS, t)
+        s = row_load(CS, BLOCK + t)
+        X = (row_load(W, op + t), row_load(W, op + BLOCK + t), row_load(W, op + 2 * BLOCK + t),
+             row_load(W, op + 3 * BLOCK + t), row_load(W, op + 4 * BLOCK + t),
+             row_load(W, op + 5 * BLOCK + t), row_load(W, op + 6 * BLOCK + t),
+             row_load(W, op + 7 * BLOCK + t))
+        O = _one_dof_product(X, c, s, Pt, E)
+        _store8(W, oi, out, base, s1, t, O)
+    Wp = W[op + m32 : op + 8 * BLOCK]
+    Wi = W[oi + m32 : oi + 8 * BLOCK]
+    C0 = CS[m32:BLOCK]
+    C1 = CS[BLOCK + m32 : 2 * BLOCK]
+    for t in range(m - m32):
         c = C0[t]
         s = C1[t]
         X = (Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t], Wp[4 * BLOCK + t],
@@ -242,21 +297,39 @@ def _place_one_dof(W, CS, i, p, Pt, E, m):
         Wi[5 * BLOCK + t] = O[5]
         Wi[6 * BLOCK + t] = O[6]
         Wi[7 * BLOCK + t] = O[7]
+    if stream:
+        _copy_tail(W, oi, out, base, s1, 8, m32, m)
+    return stream
 
 
 @njit(cache=True, fastmath=_FM, error_model="numpy")
-def _place_revolute_q(W, QV, i, p, iq, Pt, E, m):
+def _place_revolute_q(W, QV, i, p, iq, Pt, E, m, out, base, s1, stream):
     """oMᵢ = oM_p ⊗ (cos θ/2 · P + sin θ/2 · P⊗E₁) with the sincos in the same loop.
 
     One pass instead of :func:`_coef_one_dof` + :func:`_place_one_dof` (storing c, s as
     well in this loop stopped LLVM from vectorising it: too many rows to check for
     overlap); the twist pass, if any, takes its own sincos of q (:func:`_twist_revolute`).
+    ``out``, ``base``, ``s1``, ``stream`` and the return value as in
+    :func:`_place_one_dof`.
     """
     prefer_wide_vectors()
-    Wp = W[_ROWS * p * BLOCK : (_ROWS * p + 8) * BLOCK]
-    Wi = W[_ROWS * i * BLOCK : (_ROWS * i + 8) * BLOCK]
-    Q = QV[iq * BLOCK : (iq + 1) * BLOCK]
-    for t in range(m):
+    no_inline()
+    op = _ROWS * p * BLOCK
+    oi = _ROWS * i * BLOCK
+    oq = iq * BLOCK
+    m32 = m - m % 32 if stream else 0
+    for t in range(m32):
+        s, c = sincos(0.5 * row_load(QV, oq + t))
+        X = (row_load(W, op + t), row_load(W, op + BLOCK + t), row_load(W, op + 2 * BLOCK + t),
+             row_load(W, op + 3 * BLOCK + t), row_load(W, op + 4 * BLOCK + t),
+             row_load(W, op + 5 * BLOCK + t), row_load(W, op + 6 * BLOCK + t),
+             row_load(W, op + 7 * BLOCK + t))
+        O = _one_dof_product(X, c, s, Pt, E)
+        _store8(W, oi, out, base, s1, t, O)
+    Wp = W[op + m32 : op + 8 * BLOCK]
+    Wi = W[oi + m32 : oi + 8 * BLOCK]
+    Q = QV[oq + m32 : oq + BLOCK]
+    for t in range(m - m32):
         s, c = sincos(0.5 * Q[t])
         X = (Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t], Wp[4 * BLOCK + t],
              Wp[5 * BLOCK + t], Wp[6 * BLOCK + t], Wp[7 * BLOCK + t])
@@ -269,18 +342,39 @@ def _place_revolute_q(W, QV, i, p, iq, Pt, E, m):
         Wi[5 * BLOCK + t] = O[5]
         Wi[6 * BLOCK + t] = O[6]
         Wi[7 * BLOCK + t] = O[7]
+    if stream:
+        _copy_tail(W, oi, out, base, s1, 8, m32, m)
+    return stream
 
 
 @njit(cache=True, fastmath=_FM, error_model="numpy")
-def _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m):
-    """vᵢ = Δ(A)ᵀ v_p + screw · q̇ with A = c₀ P + c₁ P⊗E₁."""
+def _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m, out, base, s1, stream):
+    """vᵢ = Δ(A)ᵀ v_p + screw · q̇ with A = c₀ P + c₁ P⊗E₁ (``out`` … as in
+    :func:`_place_one_dof`, for the twist rows)."""
     prefer_wide_vectors()
-    Wp = W[(_ROWS * p + 8) * BLOCK : _ROWS * (p + 1) * BLOCK]
-    Wi = W[(_ROWS * i + 8) * BLOCK : _ROWS * (i + 1) * BLOCK]
-    V = QV[ivr * BLOCK : (ivr + 1) * BLOCK]
-    C0 = CS[:BLOCK]
-    C1 = CS[BLOCK : 2 * BLOCK]
-    for t in range(m):
+    no_inline()
+    op = (_ROWS * p + 8) * BLOCK
+    oi = (_ROWS * i + 8) * BLOCK
+    ov = ivr * BLOCK
+    m32 = m - m % 32 if stream else 0
+    for t in range(m32):
+        c = row_load(CS, t)
+        s = row_load(CS, BLOCK + t)
+        A = (c * Pt[0] + s * E[0], c * Pt[1] + s * E[1], c * Pt[2] + s * E[2],
+             c * Pt[3] + s * E[3], c * Pt[4] + s * E[4], c * Pt[5] + s * E[5],
+             c * Pt[6] + s * E[6], c * Pt[7] + s * E[7])
+        T = _act_inv(A, row_load(W, op + t), row_load(W, op + BLOCK + t),
+                     row_load(W, op + 2 * BLOCK + t), row_load(W, op + 3 * BLOCK + t),
+                     row_load(W, op + 4 * BLOCK + t), row_load(W, op + 5 * BLOCK + t))
+        vq = row_load(QV, ov + t)
+        _store6(W, oi, out, base, s1, t, (T[0] + w[0] * vq, T[1] + w[1] * vq, T[2] + w[2] * vq,
+                                          T[3] + w[3] * vq, T[4] + w[4] * vq, T[5] + w[5] * vq))
+    Wp = W[op + m32 : op + 6 * BLOCK]
+    Wi = W[oi + m32 : oi + 6 * BLOCK]
+    V = QV[ov + m32 : ov + BLOCK]
+    C0 = CS[m32:BLOCK]
+    C1 = CS[BLOCK + m32 : 2 * BLOCK]
+    for t in range(m - m32):
         c = C0[t]
         s = C1[t]
         A = (c * Pt[0] + s * E[0], c * Pt[1] + s * E[1], c * Pt[2] + s * E[2],
@@ -295,6 +389,9 @@ def _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m):
         Wi[3 * BLOCK + t] = T[3] + w[3] * vq
         Wi[4 * BLOCK + t] = T[4] + w[4] * vq
         Wi[5 * BLOCK + t] = T[5] + w[5] * vq
+    if stream:
+        _copy_tail(W, oi, out, base, s1, 6, m32, m)
+    return stream
 
 
 @njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
@@ -321,8 +418,65 @@ def _full_angle(x, ch, sh, from_q):
     return ch * ch - sh * sh, 2.0 * ch * sh
 
 
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+def _rotated_twist(ax, c, sn, T, w, vq):
+    """R_u(θ)ᵀ T + screw · q̇ for an aligned axis (ax 1, 2, 3 = ±e_x, ±e_y, ±e_z; sn signed)."""
+    if ax == 3:
+        return (c * T[0] + sn * T[1] + w[0] * vq, c * T[1] - sn * T[0] + w[1] * vq,
+                T[2] + w[2] * vq, c * T[3] + sn * T[4] + w[3] * vq,
+                c * T[4] - sn * T[3] + w[4] * vq, T[5] + w[5] * vq)
+    if ax == 1:
+        return (T[0] + w[0] * vq, c * T[1] + sn * T[2] + w[1] * vq,
+                c * T[2] - sn * T[1] + w[2] * vq, T[3] + w[3] * vq,
+                c * T[4] + sn * T[5] + w[4] * vq, c * T[5] - sn * T[4] + w[5] * vq)
+    return (c * T[0] - sn * T[2] + w[0] * vq, T[1] + w[1] * vq,
+            c * T[2] + sn * T[0] + w[2] * vq, c * T[3] - sn * T[5] + w[3] * vq,
+            T[4] + w[4] * vq, c * T[5] + sn * T[3] + w[5] * vq)
+
+
 @njit(cache=True, fastmath=_FM, error_model="numpy")
-def _twist_revolute(W, QV, CS, i, p, iq, ivr, G, ax, sg, w, m, from_q):
+def _twist_revolute_streamed(W, QV, CS, i, p, iq, ivr, G, ax, sg, w, m32, from_q, out, base,
+                             s1):
+    """The first m32 configurations of :func:`_twist_revolute` for an aligned axis, written
+    to W and streamed to ``out`` (scoped no-alias accesses; m32 a multiple of 32)."""
+    prefer_wide_vectors()
+    no_inline()
+    op = (_ROWS * p + 8) * BLOCK
+    oi = (_ROWS * i + 8) * BLOCK
+    ov = ivr * BLOCK
+    oq = iq * BLOCK
+    if ax == 3:
+        for t in range(m32):
+            c, sn = _full_angle(row_load(QV, oq + t), row_load(CS, t), row_load(CS, BLOCK + t),
+                                from_q)
+            T = _ad_inv_const(G, row_load(W, op + t), row_load(W, op + BLOCK + t),
+                              row_load(W, op + 2 * BLOCK + t), row_load(W, op + 3 * BLOCK + t),
+                              row_load(W, op + 4 * BLOCK + t), row_load(W, op + 5 * BLOCK + t))
+            _store6(W, oi, out, base, s1, t, _rotated_twist(3, c, sg * sn, T, w,
+                                                            row_load(QV, ov + t)))
+    elif ax == 1:
+        for t in range(m32):
+            c, sn = _full_angle(row_load(QV, oq + t), row_load(CS, t), row_load(CS, BLOCK + t),
+                                from_q)
+            T = _ad_inv_const(G, row_load(W, op + t), row_load(W, op + BLOCK + t),
+                              row_load(W, op + 2 * BLOCK + t), row_load(W, op + 3 * BLOCK + t),
+                              row_load(W, op + 4 * BLOCK + t), row_load(W, op + 5 * BLOCK + t))
+            _store6(W, oi, out, base, s1, t, _rotated_twist(1, c, sg * sn, T, w,
+                                                            row_load(QV, ov + t)))
+    else:
+        for t in range(m32):
+            c, sn = _full_angle(row_load(QV, oq + t), row_load(CS, t), row_load(CS, BLOCK + t),
+                                from_q)
+            T = _ad_inv_const(G, row_load(W, op + t), row_load(W, op + BLOCK + t),
+                              row_load(W, op + 2 * BLOCK + t), row_load(W, op + 3 * BLOCK + t),
+                              row_load(W, op + 4 * BLOCK + t), row_load(W, op + 5 * BLOCK + t))
+            _store6(W, oi, out, base, s1, t, _rotated_twist(2, c, sg * sn, T, w,
+                                                            row_load(QV, ov + t)))
+
+
+@njit(cache=True, fastmath=_FM, error_model="numpy")
+def _twist_revolute(W, QV, CS, i, p, iq, ivr, G, ax, sg, w, m, from_q, out, base, s1,
+                    stream):
     """vᵢ = Δ(M(θ))ᵀ Δ(P)ᵀ v_p + screw · q̇ of a revolute node (A = P ⊗ M(θ)).
 
     M(θ) is a rotation by θ about the node's unit axis **u**, so Δ(M)ᵀ rotates both parts
@@ -333,16 +487,24 @@ def _twist_revolute(W, QV, CS, i, p, iq, ivr, G, ax, sg, w, m, from_q):
     ±e_y, ±e_z (``sg`` the sign; 4 multiply-adds per vector), 0 for any other axis (in
     ``w[0:3]``/``|w|``: the general formula). 30 % fewer operations than
     :func:`_twist_one_dof` (which rebuilds A and the rotation of its quaternion).
+    ``out``, ``base``, ``s1``, ``stream`` and the return value as in
+    :func:`_place_one_dof`, for an aligned axis (the streamed part:
+    :func:`_twist_revolute_streamed`); a general axis is left to the caller's copy.
     """
     prefer_wide_vectors()
-    Wp = W[(_ROWS * p + 8) * BLOCK : _ROWS * (p + 1) * BLOCK]
-    Wi = W[(_ROWS * i + 8) * BLOCK : _ROWS * (i + 1) * BLOCK]
-    V = QV[ivr * BLOCK : (ivr + 1) * BLOCK]
-    Q = QV[iq * BLOCK : (iq + 1) * BLOCK]
-    C0 = CS[:BLOCK]
-    C1 = CS[BLOCK : 2 * BLOCK]
+    streamed = stream and ax != 0
+    m32 = m - m % 32 if streamed else 0
+    if m32:
+        _twist_revolute_streamed(W, QV, CS, i, p, iq, ivr, G, ax, sg, w, m32, from_q, out,
+                                 base, s1)
+    Wp = W[(_ROWS * p + 8) * BLOCK + m32 : _ROWS * (p + 1) * BLOCK]
+    Wi = W[(_ROWS * i + 8) * BLOCK + m32 : _ROWS * (i + 1) * BLOCK]
+    V = QV[ivr * BLOCK + m32 : (ivr + 1) * BLOCK]
+    Q = QV[iq * BLOCK + m32 : (iq + 1) * BLOCK]
+    C0 = CS[m32:BLOCK]
+    C1 = CS[BLOCK + m32 : 2 * BLOCK]
     if ax == 3:
-        for t in range(m):
+        for t in range(m - m32):
             c, sn = _full_angle(Q[t], C0[t], C1[t], from_q)
             sn = sg * sn
             T = _ad_inv_const(G, Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t],
@@ -355,7 +517,7 @@ def _twist_revolute(W, QV, CS, i, p, iq, ivr, G, ax, sg, w, m, from_q):
             Wi[4 * BLOCK + t] = c * T[4] - sn * T[3] + w[4] * vq
             Wi[5 * BLOCK + t] = T[5] + w[5] * vq
     elif ax == 1:
-        for t in range(m):
+        for t in range(m - m32):
             c, sn = _full_angle(Q[t], C0[t], C1[t], from_q)
             sn = sg * sn
             T = _ad_inv_const(G, Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t],
@@ -368,7 +530,7 @@ def _twist_revolute(W, QV, CS, i, p, iq, ivr, G, ax, sg, w, m, from_q):
             Wi[4 * BLOCK + t] = c * T[4] + sn * T[5] + w[4] * vq
             Wi[5 * BLOCK + t] = c * T[5] - sn * T[4] + w[5] * vq
     elif ax == 2:
-        for t in range(m):
+        for t in range(m - m32):
             c, sn = _full_angle(Q[t], C0[t], C1[t], from_q)
             sn = sg * sn
             T = _ad_inv_const(G, Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t],
@@ -382,7 +544,7 @@ def _twist_revolute(W, QV, CS, i, p, iq, ivr, G, ax, sg, w, m, from_q):
             Wi[5 * BLOCK + t] = c * T[5] + sn * T[3] + w[5] * vq
     else:
         u0, u1, u2 = G[18], G[19], G[20]
-        for t in range(m):
+        for t in range(m - m32):
             c, sn = _full_angle(Q[t], C0[t], C1[t], from_q)
             e = 1.0 - c
             T = _ad_inv_const(G, Wp[t], Wp[BLOCK + t], Wp[2 * BLOCK + t], Wp[3 * BLOCK + t],
@@ -396,6 +558,9 @@ def _twist_revolute(W, QV, CS, i, p, iq, ivr, G, ax, sg, w, m, from_q):
             Wi[3 * BLOCK + t] = c * T[3] - sn * (u1 * T[5] - u2 * T[4]) + d * u0 + w[3] * vq
             Wi[4 * BLOCK + t] = c * T[4] - sn * (u2 * T[3] - u0 * T[5]) + d * u1 + w[4] * vq
             Wi[5 * BLOCK + t] = c * T[5] - sn * (u0 * T[4] - u1 * T[3]) + d * u2 + w[5] * vq
+    if streamed:
+        _copy_tail(W, (_ROWS * i + 8) * BLOCK, out, base, s1, 6, m32, m)
+    return streamed
 
 
 @njit(cache=True, fastmath=_FM, error_model="numpy")
@@ -595,38 +760,57 @@ def _local_generic(QV, AS, i, kind, mode, iq, ivr, Pt, scale, offset, pitch, vec
 
 @njit(cache=True, fastmath=_FM, error_model="numpy")
 def _node(W, QV, AS, i, p, kind, mode, iq, ivr, P, L1, scale, offset, pitch, vecs, screw, G,
-          axis_code, axis_sign, m, with_v):
-    """Fill node i of the block (its m configurations) from its parent p."""
+          axis_code, axis_sign, m, with_v, out_dq, out_tw, L, a, stream):
+    """Fill node i of the block (its m configurations) from its parent p, and write its
+    rows to ``out_dq`` (and ``out_tw``) at configuration ``a`` (layout ``L``).
+
+    With ``stream`` (outputs laid out for non-temporal stores) the one-dof nodes' loops
+    stream their results as they compute them (:func:`_place_one_dof`); every other
+    node's rows are copied out afterwards, while still in L1 (:func:`_put_rows`). Writing
+    from the loops was 12–18 % faster than the copy with two threads (panda at N = 10⁴,
+    with and without v; 17–22 % on one thread): the streamed stores then overlap the
+    arithmetic instead of coming in bursts.
+    """
     Pt = _tuple8(P, i)
+    bq = i * L[0] + a
+    bt = i * L[2] + a
+    placed = twisted = False
     if kind == K_REVOLUTE and mode == 0:
         # the sincos inside the placement loop (no half-angle rows: with them stored too
         # LLVM gave up vectorising it, too many rows to check for overlap), the twist
         # loop takes cos θ, sin θ of q itself: 4–13 % less time per configuration with v
         # than a separate sincos pass (panda, tiago_dual; one thread, measured)
-        _place_revolute_q(W, QV, i, p, iq, Pt, _tuple8(L1, i), m)
+        placed = _place_revolute_q(W, QV, i, p, iq, Pt, _tuple8(L1, i), m, out_dq, bq, L[1],
+                                   stream)
         if with_v:
             w = (screw[i, 0], screw[i, 1], screw[i, 2], screw[i, 3], screw[i, 4], screw[i, 5])
-            _twist_revolute(W, QV, AS[: 2 * BLOCK], i, p, iq, ivr, _tuple21(G, i),
-                            axis_code[i], axis_sign[i], w, m, True)
-        return
-    if kind == K_REVOLUTE or kind == K_PRISMATIC:
+            twisted = _twist_revolute(W, QV, AS[: 2 * BLOCK], i, p, iq, ivr, _tuple21(G, i),
+                                      axis_code[i], axis_sign[i], w, m, True, out_tw, bt,
+                                      L[3], stream)
+    elif kind == K_REVOLUTE or kind == K_PRISMATIC:
         E = _tuple8(L1, i)
         CS = AS[: 2 * BLOCK]
         _coef_one_dof(QV, CS, iq, kind, mode, scale, offset, m)
-        _place_one_dof(W, CS, i, p, Pt, E, m)
+        placed = _place_one_dof(W, CS, i, p, Pt, E, m, out_dq, bq, L[1], stream)
         if with_v:
             w = (screw[i, 0], screw[i, 1], screw[i, 2], screw[i, 3], screw[i, 4], screw[i, 5])
             if kind == K_REVOLUTE:
-                _twist_revolute(W, QV, CS, i, p, iq, ivr, _tuple21(G, i), axis_code[i],
-                                axis_sign[i], w, m, False)
+                twisted = _twist_revolute(W, QV, CS, i, p, iq, ivr, _tuple21(G, i),
+                                          axis_code[i], axis_sign[i], w, m, False, out_tw, bt,
+                                          L[3], stream)
             else:
-                _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m)
-        return
-    _local_generic(QV, AS, i, kind, mode, iq, ivr, Pt, scale, offset, pitch, vecs, screw, m,
-                   with_v)
-    _place_generic(W, AS, i, p, m)
-    if with_v:
-        _twist_generic(W, AS, i, p, m)
+                twisted = _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m, out_tw, bt, L[3],
+                                         stream)
+    else:
+        _local_generic(QV, AS, i, kind, mode, iq, ivr, Pt, scale, offset, pitch, vecs, screw,
+                       m, with_v)
+        _place_generic(W, AS, i, p, m)
+        if with_v:
+            _twist_generic(W, AS, i, p, m)
+    if not placed:
+        _put_rows(W, out_dq, L[0], L[1], i, a, m, 8, 0, stream)
+    if with_v and not twisted:
+        _put_rows(W, out_tw, L[2], L[3], i, a, m, 6, 8, stream)
 
 
 @njit(cache=True, fastmath=_FM, error_model="numpy")
@@ -839,14 +1023,11 @@ def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, 
         if with_v:
             _put_rows(W, out_tw, L[2], L[3], 0, a, m, 6, 8, stream)
         for i in range(1, nn):
+            # written out while the node's rows are still in L1 (a block's W of a large
+            # robot does not fit in L2: 102 nodes × 14 rows × 528 × 8 B = 6 MB)
             _node(W, QV, AS, i, parent[i], kind[i], mode[i], iq[i], ivr[i], P, L1,
                   reals[i, R_SCALE], reals[i, R_OFFSET], reals[i, R_PITCH], vecs, screw, G,
-                  axis_code, axis_sign, m, with_v)
-            # copied out while the node's rows are still in L1 (a block's W of a large
-            # robot does not fit in L2: 102 nodes × 14 rows × 528 × 8 B = 6 MB)
-            _put_rows(W, out_dq, L[0], L[1], i, a, m, 8, 0, stream)
-            if with_v:
-                _put_rows(W, out_tw, L[2], L[3], i, a, m, 6, 8, stream)
+                  axis_code, axis_sign, m, with_v, out_dq, out_tw, L, a, stream)
         if with_frames:
             for f in range(nf):
                 _frame(W, FW, f, frame_node[f], F, m, with_v)
