@@ -326,8 +326,13 @@ PARALLEL_MIN_BATCH = 256
 
 #: outputs of at least this many bytes are written with streamed (non-temporal) stores
 #: when they are laid out for it (:mod:`dualkin.bridge.fast.buffers`); smaller ones stay
-#: in cache for whoever reads them next (the L2 of this machine is 2 MB per core)
-STREAM_MIN_BYTES = 2 * 2**20
+#: in cache for whoever reads them next. Measured with fresh results at N = 10³ and
+#: 3·10³ (ur5, panda, with and without v; medians of 150 interleaved calls): streamed
+#: results made the call 12–25 % faster at 10³ and up to 34 % at 3·10³, and a caller that
+#: then read every result (numpy sum) 3–9 % slower at 10³ and no slower at 3·10³; with
+#: 2 MB (before the one-dof loops streamed their rows) only outputs from N ≈ 2·10³ on
+#: were streamed.
+STREAM_MIN_BYTES = 256 * 2**10
 
 def block_step(n: int, nthreads: int, block: int) -> int:
     """Configurations per block for a batch of n on nthreads threads.
