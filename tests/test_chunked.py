@@ -145,3 +145,41 @@ def test_chunks_report_bad_entries_and_normalise_unit_blocks(backend):
                                          r"count from 512\): q must be finite, but q\[8, 7\]"):
         with pytest.warns(NonUnitConfigurationWarning):  # (row 450, in the chunk before)
             forward_kinematics_chunked(dm, bad, chunk_size=256, backend=backend)
+
+
+@pytest.mark.skipif("numba" not in BACKENDS, reason="needs numba")
+def test_small_chunk_buffers_are_kept_between_runs_and_never_shared(panda):
+    """The kernel's buffers of a small run are kept for the next run of that shape, taken
+    out while a run uses them (a run inside another's callback gets its own), and not
+    kept after a run whose callback saw them."""
+    from dualkin.bridge import chunked
+
+    model, dm = panda
+    Q = random_configurations(model, 900, rng=7)
+    J = _ref_arrays(dm, Q, random_velocities(model, 900, rng=8))[0]
+    key = (300, False, False)
+
+    def right(res, rows):
+        assert np.max(np.abs(res.joint_placements - J[rows])) <= KERNEL_REFERENCE * max(
+            1.0, np.abs(J).max())
+
+    chunked._KEPT.pop(id(dm), None)
+    right(forward_kinematics_chunked(dm, Q[:300], backend="numba"), slice(0, 300))
+    (kept,) = chunked._KEPT[id(dm)][key]
+    right(forward_kinematics_chunked(dm, Q[300:600], backend="numba"), slice(300, 600))
+    assert chunked._KEPT[id(dm)][key] == [kept] and chunked._KEPT[id(dm)][key][0] is kept
+
+    inner = []
+
+    def reduce(result, a, b):
+        assert not chunked._KEPT[id(dm)][key]  # taken by this (outer) run
+        inner.append(forward_kinematics_chunked(dm, Q[600:900], backend="numba"))
+        return np.moveaxis(result._node_dq[dm.joint_node], -1, 0).copy()
+
+    outer = forward_kinematics_chunked(dm, Q[:300], reduce=reduce, backend="numba")
+    right(inner[0], slice(600, 900))
+    assert np.max(np.abs(outer.reduced[0] - J[:300])) <= KERNEL_REFERENCE * max(
+        1.0, np.abs(J).max())
+    right(outer, slice(0, 300))
+    (after,) = chunked._KEPT[id(dm)][key]  # the inner run's, not the outer's
+    assert after is not kept

@@ -17,7 +17,9 @@ per chunk (``result`` is a :class:`~dualkin.bridge.fk.KinematicsResult` over the
 buffers are reused for the next chunk: copy what you keep).
 
 Memory: the kernel's buffers are allocated once and reused; their size is bounded by
-``chunk_bytes`` (default 64 MB, :func:`default_chunk_size`). Peak memory is that, one chunk
+``chunk_bytes`` (default 64 MB, :func:`default_chunk_size`). Those of at most
+:data:`KEEP_CHUNK_BYTES` (8 MB) stay allocated for the next run of that shape, larger
+ones go back to the result pool. Peak memory is that, one chunk
 of q (and v), plus the outputs asked for (``N·k·8·8`` bytes for k placements): 10⁷ panda
 configurations with the end-effector placement kept stay under 1 GB
 (``benchmarks/fk_scaling.py`` measures it).
@@ -34,6 +36,7 @@ from __future__ import annotations
 
 import time
 import warnings
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -150,6 +153,45 @@ def _progress_bar(progress, total: int):
     return bar, None
 
 
+#: the kernel's chunk buffers of at most this many bytes are kept between runs, per model
+#: and chunk shape, with the layout the kernel checked (a run of 10³ configurations of
+#: ur5 then spends 4 µs less in FK and 9 µs less in all); larger ones go back to the
+#: result pool (dualkin.bridge.fast.set_pool_bytes), which keeps them within its budget
+KEEP_CHUNK_BYTES = 8 * 2**20
+
+_KEPT: dict = {}  # id(model) → {(chunk, with_v, frames): [Outputs]}, dropped with the model
+
+
+def _take_buffers(dm, c: int, with_v: bool, frames: bool):
+    """Output buffers for chunks of c configurations: kept ones, else from the pool.
+
+    Taken out of the store for the run, so that two runs at once never share them; from
+    the pool, a buffer beyond glibc's mmap threshold is not mapped and zeroed by the OS on
+    every run (52 MB for a panda chunk).
+    """
+    from . import fast
+
+    free = _KEPT.get(id(dm), {}).get((c, with_v, frames))
+    if free:
+        return free.pop()
+    return fast.empty_outputs(dm, c, velocities=with_v, frames=frames, pool=True)
+
+
+def _give_back(dm, key: tuple, bufs) -> None:
+    """Keep a run's buffers for the next run of that shape (small ones only, see above)."""
+    if sum(a.nbytes for a in bufs if a is not None) > KEEP_CHUNK_BYTES:
+        return
+    per = _KEPT.get(id(dm))
+    if per is None:
+        per = _KEPT[id(dm)] = {}
+        weakref.finalize(dm, _KEPT.pop, id(dm), None)
+    if key not in per and len(per) >= 8:  # (many chunk shapes: a dask array's blocks)
+        per.clear()
+    free = per.setdefault(key, [])
+    if len(free) < 2:
+        free.append(bufs)
+
+
 def _chunk_fk(dm, qc, vc, backend, frames, view, with_result, non_unit):
     """One chunk's FK: ``(node_dq, node_tw, frame_dq, frame_tw, result or None)``.
 
@@ -256,9 +298,7 @@ def forward_kinematics_chunked(
     bufs = view = None
     if resolved == "numba":
         c = min(chunk_size, max(N, 1))
-        # from the result pool: a buffer beyond glibc's mmap threshold would otherwise be
-        # mapped and zeroed by the OS on every run (52 MB for a panda chunk)
-        bufs = fast.empty_outputs(dm, c, velocities=with_v, frames=want_frames, pool=True)
+        bufs = _take_buffers(dm, c, with_v, want_frames)
     bar, callback = _progress_bar(progress, N)
     try:
         for a in range(0, N, chunk_size):
@@ -317,5 +357,7 @@ def forward_kinematics_chunked(
     finally:
         if bar is not None:
             bar.close()
+    if bufs is not None and reduce is None:  # (no result object has seen them: not shared)
+        _give_back(dm, (c, with_v, want_frames), bufs)
     res.seconds = time.perf_counter() - t_start
     return res
