@@ -185,10 +185,10 @@ def _give_back(dm, key: tuple, bufs) -> None:
     if per is None:
         per = _KEPT[id(dm)] = {}
         weakref.finalize(dm, _KEPT.pop, id(dm), None)
-    if key not in per and len(per) >= 8:  # (many chunk shapes: a dask array's blocks)
+    if key not in per and len(per) >= 4:  # (many chunk shapes: a dask array's blocks)
         per.clear()
     free = per.setdefault(key, [])
-    if len(free) < 2:
+    if not free:  # (one set per shape: at most 32 MB per model in all)
         free.append(bufs)
 
 

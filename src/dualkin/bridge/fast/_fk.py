@@ -186,13 +186,19 @@ def _tuple21(a, k):
 # How the loops over t are written, so that LLVM vectorises them (checked with
 # -pass-remarks=loop-vectorize on numba 0.68 / LLVM 20):
 # * no array is passed to another function inside a loop (numba reference-counts it there);
-#   helpers take and return scalars and tuples only, and tuples are never indexed by a
-#   loop variable (numba spills them to the stack);
-# * arrays are indexed by a non-negative constant + t through views (no wraparound select);
+#   helpers take and return scalars and tuples only (but for the inline="always" store
+#   helpers _store8/_store6, inlined by numba before it counts references), and tuples are
+#   never indexed by a loop variable (numba spills them to the stack; the store helpers'
+#   constant-count loops are unrolled first);
+# * arrays are indexed by a non-negative constant + t, t from 0, through views (no
+#   wraparound select; a loop over range(m32, m) lost its vectorisation to it, 3× slower);
 # * a loop touches at most ≈ 20 rows in all: LLVM cannot prove that a node's rows and its
 #   parent's rows in W are disjoint and gives up ("too many memory checks") beyond that, so
 #   placements and twists are separate loops, and a generic node's product is split in
-#   two (real part, dual part).
+#   two (real part, dual part). The streamed loops of the one-dof nodes (25–40 rows) get
+#   round it: every load and store there is one of dualkin._jit's scoped no-alias
+#   accesses (row_load, row_store, stream_store), which need no run-time check, in a
+#   function marked no_inline (the promise holds within one call).
 
 
 @njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
