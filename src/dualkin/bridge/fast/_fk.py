@@ -773,9 +773,9 @@ def _node(W, QV, AS, i, p, kind, mode, iq, ivr, P, L1, scale, offset, pitch, vec
     With ``stream`` (outputs laid out for non-temporal stores) the one-dof nodes' loops
     stream their results as they compute them (:func:`_place_one_dof`); every other
     node's rows are copied out afterwards, while still in L1 (:func:`_put_rows`). Writing
-    from the loops was 12–18 % faster than the copy with two threads (panda at N = 10⁴,
-    with and without v; 17–22 % on one thread): the streamed stores then overlap the
-    arithmetic instead of coming in bursts.
+    from the loops was 14–20 % faster than the copy with two threads (panda at N = 10⁴,
+    tiago_dual at 3·10³, with and without v; panda on one thread 19–21 %): the streamed
+    stores then overlap the arithmetic instead of coming in bursts.
     """
     Pt = _tuple8(P, i)
     bq = i * L[0] + a
