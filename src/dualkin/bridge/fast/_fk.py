@@ -444,7 +444,12 @@ def _rotated_twist(ax, c, sn, T, w, vq):
 def _twist_revolute_streamed(W, QV, CS, i, p, iq, ivr, G, ax, sg, w, m32, from_q, out, base,
                              s1):
     """The first m32 configurations of :func:`_twist_revolute` for an aligned axis, written
-    to W and streamed to ``out`` (scoped no-alias accesses; m32 a multiple of 32)."""
+    to W and streamed to ``out`` (scoped no-alias accesses; m32 a multiple of 32).
+
+    The three loops differ only in the literal axis given to :func:`_rotated_twist`, so
+    that each is straight-line code (with ``ax`` itself there, LLVM would have to unswitch
+    the loop to vectorise it).
+    """
     prefer_wide_vectors()
     no_inline()
     op = (_ROWS * p + 8) * BLOCK
