@@ -38,6 +38,7 @@ __all__ = [
     "STREAM_ALIGN",
     "atan2_nonneg",
     "address_pointer",
+    "array_at",
     "atomic_add",
     "atomic_cas",
     "cpu_relax",
@@ -246,6 +247,55 @@ def address_pointer(typingctx, addr):
 
     def codegen(context, builder, signature, args):
         return builder.inttoptr(args[0], cgutils.voidptr_t)
+
+    return sig, codegen
+
+
+@intrinsic
+def array_at(typingctx, addr, shape, dtype):
+    """A C-contiguous array of ``dtype`` and ``shape`` (an int or a tuple of ints) at the
+    integer address ``addr``, with no reference count (``numba.carray`` of
+    :func:`address_pointer`, usable in functions compiled without NRT, ``_nrt=False``).
+
+    The caller guarantees that the memory stays alive while the array is used and holds
+    that many elements of that dtype (the helper threads' job slots and the arguments
+    published there, :mod:`dualkin._parallel`).
+    """
+    if isinstance(shape, types.Integer):
+        ndim = 1
+    elif isinstance(shape, types.BaseTuple) and all(isinstance(t, types.Integer)
+                                                     for t in shape):
+        ndim = len(shape)
+    else:
+        return None
+    if isinstance(dtype, types.NumberClass):
+        element = dtype.instance_type
+    elif isinstance(dtype, types.DType):
+        element = dtype.dtype
+    else:
+        return None
+    retty = types.Array(element, ndim, "C")
+    sig = retty(types.int64, shape, dtype)
+
+    def codegen(context, builder, signature, args):
+        from numba.np.arrayobj import populate_array
+
+        intp = context.get_value_type(types.intp)
+        if ndim == 1:
+            dims = [context.cast(builder, args[1], signature.args[1], types.intp)]
+        else:
+            dims = [context.cast(builder, d, t, types.intp) for d, t in
+                    zip(cgutils.unpack_tuple(builder, args[1], ndim), signature.args[1])]
+        itemsize = context.get_abi_sizeof(context.get_data_type(element))
+        strides = [ir.Constant(intp, itemsize)]
+        for d in reversed(dims[1:]):
+            strides.insert(0, builder.mul(strides[0], d))
+        ary = context.make_array(retty)(context, builder)
+        data = builder.inttoptr(args[0], ary.data.type)
+        populate_array(ary, data=data, shape=cgutils.pack_array(builder, dims),
+                       strides=cgutils.pack_array(builder, strides),
+                       itemsize=ir.Constant(intp, itemsize), meminfo=None)
+        return ary._getvalue()
 
     return sig, codegen
 

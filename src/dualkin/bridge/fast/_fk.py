@@ -32,12 +32,12 @@ the other kinds build M_j and multiply.
 from __future__ import annotations
 
 import numpy as np
-from numba import carray, njit
+from numba import njit
 
 from ..._jit import (
     _FM,
     SINCOS_LIMIT,
-    address_pointer,
+    array_at,
     atomic_cas,
     cpu_relax,
     no_inline,
@@ -58,6 +58,19 @@ from ..._parallel import (
     SLOT_PYJOBS,
     SLOT_SIZE,
 )
+
+# Every function here is compiled with ``_nrt=False``: no reference counting of arrays.
+# With numba's runtime (NRT) on, each array view (a row slice, an argument passed on)
+# costs an atomic increment and decrement of its owner's count: at 8 configurations a
+# call, 57 % of the kernel's time went to NRT_incref / NRT_decref, ≈ 0.46 µs per node and
+# block (≈ 0.9 ns per node and configuration at blocks of 512), and the counts of the
+# model and output arrays are shared by both threads' cache lines. Without NRT the
+# kernel's fixed cost at 8 configurations fell from 7.0 to 3.5 µs (ur5), a 50-joint
+# chain from 30.8 to 13.9 µs, and numba's unboxing of the 20 arguments of fk_shared no
+# longer allocates a MemInfo for each (dispatch 2.1 → 1.1 µs for 17 arrays). The price:
+# these functions allocate no arrays and return none (the caller's arrays, views of
+# them and :func:`dualkin._jit.array_at` views of published memory only), which is how
+# they were written anyway.
 
 #: configurations per block (compile-time constant), and the stride of the block's rows.
 #: Measured on panda, talos_full and tiago_dual (benchmarks/README.md): 256 was 1.5–2×
@@ -98,7 +111,7 @@ M_UNBOUNDED = 1
 M_MIMIC = 2
 
 
-@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _qmul(a0, a1, a2, a3, b0, b1, b2, b3):
     return (
         a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
@@ -108,7 +121,7 @@ def _qmul(a0, a1, a2, a3, b0, b1, b2, b3):
     )
 
 
-@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _dqmul(a, b):
     """Dual-quaternion product of 8-tuples [r; s] (Eq. 21): r_a r_b + ε(r_a s_b + s_a r_b)."""
     r = _qmul(a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3])
@@ -117,7 +130,7 @@ def _dqmul(a, b):
     return (r[0], r[1], r[2], r[3], d1[0] + d2[0], d1[1] + d2[1], d1[2] + d2[2], d1[3] + d2[3])
 
 
-@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _one_dof_product(X, c, s, Pt, E):
     """X ⊗ (c P + s P⊗E₁): a one-dof node's placement from its parent's, as 8-tuples."""
     A = (c * Pt[0] + s * E[0], c * Pt[1] + s * E[1], c * Pt[2] + s * E[2],
@@ -126,7 +139,7 @@ def _one_dof_product(X, c, s, Pt, E):
     return _dqmul(X, A)
 
 
-@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _act_inv(a, w0, w1, w2, u0, u1, u2):
     """Δ(â)ᵀ (ω + εv) for a unit dual quaternion â = [r; s]: ``M.actInv`` on [ω; v]."""
     rw, rx, ry, rz = a[0], a[1], a[2], a[3]
@@ -156,7 +169,7 @@ def _act_inv(a, w0, w1, w2, u0, u1, u2):
     return o0, o1, o2, l0, l1, l2
 
 
-@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _half_from_unit(c, s):
     """(cos θ/2, sin θ/2) of θ = atan2(s, c) ∈ (−π, π] from a unit (c, s), without atan2.
 
@@ -171,12 +184,12 @@ def _half_from_unit(c, s):
     return ch, sh
 
 
-@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _tuple8(a, k):
     return (a[k, 0], a[k, 1], a[k, 2], a[k, 3], a[k, 4], a[k, 5], a[k, 6], a[k, 7])
 
 
-@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _tuple21(a, k):
     return (a[k, 0], a[k, 1], a[k, 2], a[k, 3], a[k, 4], a[k, 5], a[k, 6], a[k, 7], a[k, 8],
             a[k, 9], a[k, 10], a[k, 11], a[k, 12], a[k, 13], a[k, 14], a[k, 15], a[k, 16],
@@ -201,7 +214,7 @@ def _tuple21(a, k):
 #   function marked no_inline (the promise holds within one call).
 
 
-@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _store8(W, oi, out, base, s1, t, O):
     """Rows oi + r·BLOCK of W and ``out[base + r·s1 + t]`` (streamed) = O[r], r < 8."""
     for r in range(8):
@@ -209,7 +222,7 @@ def _store8(W, oi, out, base, s1, t, O):
         stream_store(out, base + r * s1 + t, O[r])
 
 
-@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _store6(W, oi, out, base, s1, t, O):
     """:func:`_store8` for the six twist rows."""
     for r in range(6):
@@ -217,7 +230,7 @@ def _store6(W, oi, out, base, s1, t, O):
         stream_store(out, base + r * s1 + t, O[r])
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _copy_tail(W, src, out, base, s1, rows, t0, m):
     """out[base + r·s1 + t] = W[src + r·BLOCK + t] for r < rows, t0 ≤ t < m (ordinary
     stores: the configurations after the streamed loop's last multiple of 32)."""
@@ -226,7 +239,7 @@ def _copy_tail(W, src, out, base, s1, rows, t0, m):
             out[base + r * s1 + t] = W[src + r * BLOCK + t]
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _coef_one_dof(QV, CS, iq, kind, mode, scale, offset, m):
     """Rows c₀, c₁ of CS with A = c₀ P + c₁ (P ⊗ E₁): (cos θ/2, sin θ/2) or (1, x)."""
     prefer_wide_vectors()
@@ -259,7 +272,7 @@ def _coef_one_dof(QV, CS, iq, kind, mode, scale, offset, m):
             C1[t] = sh
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _place_one_dof(W, CS, i, p, Pt, E, m, out, base, s1, stream):
     """oMᵢ = oM_p ⊗ (c₀ P + c₁ P⊗E₁); streamed to ``out`` as well with ``stream``.
 
@@ -308,7 +321,7 @@ def _place_one_dof(W, CS, i, p, Pt, E, m, out, base, s1, stream):
     return stream
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _place_revolute_q(W, QV, i, p, iq, Pt, E, m, out, base, s1, stream):
     """oMᵢ = oM_p ⊗ (cos θ/2 · P + sin θ/2 · P⊗E₁) with the sincos in the same loop.
 
@@ -353,7 +366,7 @@ def _place_revolute_q(W, QV, i, p, iq, Pt, E, m, out, base, s1, stream):
     return stream
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m, out, base, s1, stream):
     """vᵢ = Δ(A)ᵀ v_p + screw · q̇ with A = c₀ P + c₁ P⊗E₁ (``out`` … as in
     :func:`_place_one_dof`, for the twist rows)."""
@@ -400,7 +413,7 @@ def _twist_one_dof(W, QV, CS, i, p, ivr, Pt, E, w, m, out, base, s1, stream):
     return stream
 
 
-@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _ad_inv_const(G, w0, w1, w2, u0, u1, u2):
     """Δ(P)ᵀ (ω + εv) of the constant placement P from its packed 3×3 blocks.
 
@@ -415,7 +428,7 @@ def _ad_inv_const(G, w0, w1, w2, u0, u1, u2):
     return o0, o1, o2, l0, l1, l2
 
 
-@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _full_angle(x, ch, sh, from_q):
     """(cos θ, sin θ): of the angle x itself (``from_q``) or from its half-angle (ch, sh)."""
     s, c = sincos(x)
@@ -424,7 +437,7 @@ def _full_angle(x, ch, sh, from_q):
     return ch * ch - sh * sh, 2.0 * ch * sh
 
 
-@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, inline="always", fastmath=_FM, error_model="numpy")
 def _rotated_twist(ax, c, sn, T, w, vq):
     """R_u(θ)ᵀ T + screw · q̇ for an aligned axis (ax 1, 2, 3 = ±e_x, ±e_y, ±e_z; sn signed)."""
     if ax == 3:
@@ -440,7 +453,7 @@ def _rotated_twist(ax, c, sn, T, w, vq):
             T[4] + w[4] * vq, c * T[5] + sn * T[3] + w[5] * vq)
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _twist_revolute_streamed(W, QV, CS, i, p, iq, ivr, G, ax, sg, w, m32, from_q, out, base,
                              s1):
     """The first m32 configurations of :func:`_twist_revolute` for an aligned axis, written
@@ -485,7 +498,7 @@ def _twist_revolute_streamed(W, QV, CS, i, p, iq, ivr, G, ax, sg, w, m32, from_q
                                                             row_load(QV, ov + t)))
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _twist_revolute(W, QV, CS, i, p, iq, ivr, G, ax, sg, w, m, from_q, out, base, s1,
                     stream):
     """vᵢ = Δ(M(θ))ᵀ Δ(P)ᵀ v_p + screw · q̇ of a revolute node (A = P ⊗ M(θ)).
@@ -574,7 +587,7 @@ def _twist_revolute(W, QV, CS, i, p, iq, ivr, G, ax, sg, w, m, from_q, out, base
     return streamed
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _place_generic(W, AS, i, p, m):
     """oMᵢ = oM_p ⊗ A with A in rows 0–7 of AS (real part, then dual part: two loops)."""
     prefer_wide_vectors()
@@ -598,7 +611,7 @@ def _place_generic(W, AS, i, p, m):
         Wi[7 * BLOCK + t] = d1[3] + d2[3]
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _twist_generic(W, AS, i, p, m):
     """vᵢ = Δ(A)ᵀ v_p + S q̇ with A in rows 0–7 and S q̇ in rows 8–13 of AS."""
     prefer_wide_vectors()
@@ -625,7 +638,7 @@ def _twist_generic(W, AS, i, p, m):
         Wi[5 * BLOCK + t] += S[5 * BLOCK + t]
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _local_generic(QV, AS, i, kind, mode, iq, ivr, Pt, scale, offset, pitch, vecs, screw, m,
                    with_v):
     """Rows 0–7 of AS: the local transform A = P ⊗ M_j(q) of a multi-dof (or fixed) node;
@@ -769,7 +782,7 @@ def _local_generic(QV, AS, i, kind, mode, iq, ivr, Pt, scale, offset, pitch, vec
         AS[13 * BLOCK + t] = s5
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _node(W, QV, AS, i, p, kind, mode, iq, ivr, P, L1, scale, offset, pitch, vecs, screw, G,
           axis_code, axis_sign, m, with_v, out_dq, out_tw, L, a, stream):
     """Fill node i of the block (its m configurations) from its parent p, and write its
@@ -824,7 +837,7 @@ def _node(W, QV, AS, i, p, kind, mode, iq, ivr, P, L1, scale, offset, pitch, vec
         _put_rows(W, out_tw, L[2], L[3], i, a, m, 6, 8, stream)
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _frame(W, FW, f, node, F, m, with_v):
     """oM_f = oM_node ⊗ F and the frame's LOCAL twist Δ(F)ᵀ v_node."""
     prefer_wide_vectors()
@@ -857,7 +870,7 @@ def _frame(W, FW, f, node, F, m, with_v):
             Vf[5 * BLOCK + t] = T[5]
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _copy_rows(Wb, out, s0, s1, k, a, m, rows, first):
     """Rows ``first … first + rows − 1`` of block object k (node or frame) into ``out``.
 
@@ -873,7 +886,7 @@ def _copy_rows(Wb, out, s0, s1, k, a, m, rows, first):
             dst[t] = src[t]
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _stream_rows(Wb, out, s0, s1, k, a, m, rows, first):
     """:func:`_copy_rows` with non-temporal stores (:func:`dualkin._jit.stream_store8`).
 
@@ -892,7 +905,7 @@ def _stream_rows(Wb, out, s0, s1, k, a, m, rows, first):
             out[off + t] = src[t]
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _put_rows(Wb, out, s0, s1, k, a, m, rows, first, stream):
     """out[k, r, a:a+m] = block rows ``first + r`` of object k, streamed when allowed."""
     if stream:
@@ -901,7 +914,7 @@ def _put_rows(Wb, out, s0, s1, k, a, m, rows, first, stream):
         _copy_rows(Wb, out, s0, s1, k, a, m, rows, first)
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, fastmath=_FM, error_model="numpy")
 def _normalise_units(QV, units, m):
     """Divide each unit-norm block of q (rows ``units[b, 0] …`` of length ``units[b, 1]``:
     quaternions, (cos θ, sin θ) pairs) by its norm, as ``DualModel.check_configuration``
@@ -937,7 +950,7 @@ R_P, R_L1, R_SCALE, R_OFFSET, R_PITCH, R_VECS, R_SCREW = 0, 8, 16, 17, 18, 19, 2
 R_ADJ, R_AXIS_SIGN = 34, 55
 
 
-@njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
+@njit(_nrt=False, cache=True, nogil=True, fastmath=_FM, error_model="numpy")
 def fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, out_tw,
               out_f, out_ft, layout, flags, sync, scratch):
     """Batched FK of the packed model over q ``(n, nq)`` (and v ``(n, nv)``), block by block.
@@ -1088,7 +1101,7 @@ ANGLE_LIMIT = SINCOS_LIMIT
 # doorbell, takes blocks itself, and before returning either withdraws the job from a
 # helper that never picked it up or waits until the helper is out of it. :func:`serve` is
 # what a helper runs between jobs: it spins on its slot (``pause``), accepts a posted job
-# with a compare-and-swap, views the published memory as arrays (``numba.carray``) and runs
+# with a compare-and-swap, views the published memory as arrays (:func:`dualkin._jit.array_at`) and runs
 # ``fk_blocks`` on it.
 #
 # Why: handing a job to a helper through Python (a queue, the GIL, numba's argument
@@ -1103,7 +1116,7 @@ ANGLE_LIMIT = SINCOS_LIMIT
 # :mod:`dualkin.bridge.fast`'s scratch store.
 
 
-@njit(cache=True, nogil=True)
+@njit(_nrt=False, cache=True, nogil=True)
 def _put1(slot, k, arr):
     """Publish a contiguous 1-d array at slot[k]: address, length."""
     slot[k] = arr.ctypes.data
@@ -1111,7 +1124,7 @@ def _put1(slot, k, arr):
     return k + 2
 
 
-@njit(cache=True, nogil=True)
+@njit(_nrt=False, cache=True, nogil=True)
 def _put2(slot, k, arr):
     """Publish a C-contiguous 2-d array at slot[k]: address, rows, columns."""
     slot[k] = arr.ctypes.data
@@ -1120,40 +1133,40 @@ def _put2(slot, k, arr):
     return k + 3
 
 
-@njit(cache=True, nogil=True)
+@njit(_nrt=False, cache=True, nogil=True)
 def _dense1(a):
     """Whether the 1-d array ``a`` is contiguous (what its published address means)."""
     return a.shape[0] <= 1 or a.strides[0] == a.itemsize
 
 
-@njit(cache=True, nogil=True)
+@njit(_nrt=False, cache=True, nogil=True)
 def _dense2(a):
     """Whether the 2-d array ``a`` is C-contiguous."""
     return ((a.shape[1] <= 1 or a.strides[1] == a.itemsize)
             and (a.shape[0] <= 1 or a.strides[0] == a.shape[1] * a.itemsize))
 
 
-@njit(cache=True, nogil=True)
+@njit(_nrt=False, cache=True, nogil=True, inline="always")
 def _f1(slot, k):
-    return carray(address_pointer(slot[k]), slot[k + 1], np.float64)
+    return array_at(slot[k], slot[k + 1], np.float64)
 
 
-@njit(cache=True, nogil=True)
+@njit(_nrt=False, cache=True, nogil=True, inline="always")
 def _i1(slot, k):
-    return carray(address_pointer(slot[k]), slot[k + 1], np.int64)
+    return array_at(slot[k], slot[k + 1], np.int64)
 
 
-@njit(cache=True, nogil=True)
+@njit(_nrt=False, cache=True, nogil=True, inline="always")
 def _f2(slot, k):
-    return carray(address_pointer(slot[k]), (slot[k + 1], slot[k + 2]), np.float64)
+    return array_at(slot[k], (slot[k + 1], slot[k + 2]), np.float64)
 
 
-@njit(cache=True, nogil=True)
+@njit(_nrt=False, cache=True, nogil=True, inline="always")
 def _i2(slot, k):
-    return carray(address_pointer(slot[k]), (slot[k + 1], slot[k + 2]), np.int64)
+    return array_at(slot[k], (slot[k + 1], slot[k + 2]), np.int64)
 
 
-@njit(cache=True, nogil=True)
+@njit(_nrt=False, cache=True, nogil=True)
 def _run_posted(slot):
     """Run the job published in ``slot`` (argument order of :func:`_publish`)."""
     k = SLOT_ARGS
@@ -1171,14 +1184,14 @@ def _run_posted(slot):
     out_f = _f1(slot, k + 28)
     out_ft = _f1(slot, k + 30)
     layout = _i1(slot, k + 32)
-    flags = carray(address_pointer(slot[k + 34]), slot[k + 35], np.int8)
+    flags = array_at(slot[k + 34], slot[k + 35], np.int8)
     sync = _i1(slot, k + 36)
     scratch = _f1(slot, k + 38)
     fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, out_tw, out_f,
               out_ft, layout, flags, sync, scratch)
 
 
-@njit(cache=True, nogil=True)
+@njit(_nrt=False, cache=True, nogil=True)
 def _publish(slot, q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, out_tw,
              out_f, out_ft, layout, flags, sync, scratch_address, scratch_size):
     """Write the addresses and shapes of one job's arguments into ``slot`` from SLOT_ARGS."""
@@ -1203,7 +1216,7 @@ def _publish(slot, q, v, opts, ints, reals, row_limit, frame_node, F, units, out
     slot[k + 1] = scratch_size
 
 
-@njit(cache=True, nogil=True)
+@njit(_nrt=False, cache=True, nogil=True)
 def fk_shared(slots, helper_scratch, q, v, opts, helper_opts, ints, reals, row_limit,
               frame_node, F, units, out_dq, out_tw, out_f, out_ft, layout, flags, sync,
               scratch):
@@ -1222,19 +1235,18 @@ def fk_shared(slots, helper_scratch, q, v, opts, helper_opts, ints, reals, row_l
             and _dense1(out_tw) and _dense1(out_f) and _dense1(out_ft) and _dense1(layout)
             and _dense1(flags) and _dense1(sync)):
         nh = 0  # the helpers view published memory as dense arrays: run alone instead
-    seqs = np.empty(nh, dtype=np.int64)
     for h in range(nh):
-        slot = carray(address_pointer(slots[h]), SLOT_SIZE, np.int64)
+        slot = array_at(slots[h], SLOT_SIZE, np.int64)
         _publish(slot, q, v, helper_opts, ints, reals, row_limit, frame_node, F, units,
                  out_dq, out_tw, out_f, out_ft, layout, flags, sync, helper_scratch[h, 0],
                  helper_scratch[h, 1])
-        seqs[h] = _atomic_add(slot, SLOT_POSTED, 1) + 1  # the doorbell (publishes the job)
+        _atomic_add(slot, SLOT_POSTED, 1)  # the doorbell (publishes the job)
     fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, out_tw, out_f,
               out_ft, layout, flags, sync, scratch)
     joined = 0
     for h in range(nh):
-        slot = carray(address_pointer(slots[h]), SLOT_SIZE, np.int64)
-        s = seqs[h]
+        slot = array_at(slots[h], SLOT_SIZE, np.int64)
+        s = _atomic_add(slot, SLOT_POSTED, 0)  # (only this call posts here: its job's number)
         if atomic_cas(slot, SLOT_ACCEPTED, s - 1, s) == s - 1:
             continue  # withdrawn: the helper never started on it
         joined += 1
@@ -1243,7 +1255,7 @@ def fk_shared(slots, helper_scratch, q, v, opts, helper_opts, ints, reals, row_l
     return joined
 
 
-@njit(cache=True, nogil=True)
+@njit(_nrt=False, cache=True, nogil=True)
 def serve(slot, seen, python_jobs, max_spins):
     """A helper's wait: run the FK jobs posted in ``slot`` until it is idle or needed elsewhere.
 
