@@ -83,6 +83,19 @@ def test_helpers_that_never_start_are_withdrawn(panda, monkeypatch):
         assert slot[_parallel.SLOT_FINISHED] <= slot[_parallel.SLOT_ACCEPTED]
 
 
+def _block(fk, dm, out, n, step, table, with_v=True):
+    """A call block for these outputs (what fast._new_call fills), its flags and sync."""
+    flats, layout = fast._flatten_outputs(out, (8, 6, 8, 6),
+                                          (dm.n_nodes,) * 2 + (dm.nframes,) * 2, n)
+    flags = np.empty(-(-n // step), dtype=np.int8)
+    sync = np.zeros(3, dtype=np.int64)
+    block = np.empty(fk.CALL_SIZE, dtype=np.int64)
+    fk.fill_block(block, table, fast._opts(with_v, False, 1, False, step),
+                  fast._opts(with_v, False, 0, False, step), *fast.packed(dm).model_args(),
+                  *flats, layout, flags, sync)
+    return block, flags, sync
+
+
 def test_a_job_served_from_its_slot_is_complete(panda):
     """The helper side on its own: serve() finds a published job, runs all of it, marks it."""
     dm, Q, V = panda
@@ -90,14 +103,10 @@ def test_a_job_served_from_its_slot_is_complete(panda):
     n = Q.shape[0]
     step = fast.block_step(n, 2, BLOCK)
     out = fast.empty_outputs(dm, n, velocities=True)
-    flats, layout = fast._flatten_outputs(out, (8, 6, 8, 6), (dm.n_nodes,) * 2 + (dm.nframes,) * 2, n)
-    flags = np.empty(-(-n // step), dtype=np.int8)
-    sync = np.zeros(3, dtype=np.int64)
+    block, flags, sync = _block(fk, dm, out, n, step, np.zeros((0, 2), dtype=np.int64))
     scratch = fk.new_scratch(dm.nq, dm.nv, dm.n_nodes, dm.nframes)
     slot = np.zeros(_parallel.SLOT_SIZE, dtype=np.int64)
-    helper_opts = fast._opts(True, False, 0, False, step)
-    fk._publish(slot, Q, V, helper_opts, *fast.packed(dm).model_args(), *flats, layout,
-                     flags, sync, scratch.ctypes.data, scratch.size)
+    fk._publish(slot, block, Q, V, scratch.ctypes.data, scratch.size)
     slot[_parallel.SLOT_POSTED] = 1
     seen = fk.serve(slot, 0, 0, 10)  # here, synchronously: it takes every block
     assert seen == 1
@@ -107,6 +116,34 @@ def test_a_job_served_from_its_slot_is_complete(panda):
     assert fk.serve(slot, seen, 0, 10) == 1  # nothing new: it only spins
     slot[_parallel.SLOT_PYJOBS] = 1
     assert fk.serve(slot, seen, 0, 10**9) == 1  # a Python job is announced: returns
+
+
+def test_a_kept_call_block_is_reused_with_its_counters_cleared(panda):
+    """fk_call clears the block's counters itself: the same block run twice (with and
+    without a helper) gives the same complete results."""
+    dm, Q, V = panda
+    fk = fast._kernel_module()
+    n = Q.shape[0]
+    step = fast.block_step(n, 2, BLOCK)
+    out = fast.empty_outputs(dm, n, velocities=True)
+    table = fast._helper_table(fk, fast._store(dm), 1)
+    block, flags, sync = _block(fk, dm, out, n, step, table)
+    scratch = fk.new_scratch(dm.nq, dm.nv, dm.n_nodes, dm.nframes)
+    one = fast.run_kernel(dm, Q, V, threads=1)
+    for _ in range(3):
+        out[0].fill(np.nan)
+        out[1].fill(np.nan)
+        slots = _parallel.acquire_slots(1)
+        try:
+            fk.fk_call(block, Q, V, scratch, slots)
+        finally:
+            _parallel.release_slots()
+        assert sync[1] == len(flags) and sync[2] == 0
+        assert _same(out, one)
+    out[0].fill(np.nan)
+    fk.fk_call(block, Q, V, scratch, np.zeros(0, dtype=np.int64))  # no helper at all
+    assert sync[0] >= len(flags) and sync[1] == len(flags)
+    assert _same(out, one)
 
 
 def test_calls_from_several_threads_at_once(panda):
@@ -176,20 +213,15 @@ def test_strided_arguments_are_never_published(panda):
     n = Q.shape[0]
     step = fast.block_step(n, 2, BLOCK)
     out = fast.empty_outputs(dm, n)
-    flats, layout = fast._flatten_outputs(out, (8, 6, 8, 6), (dm.n_nodes,) * 2 + (dm.nframes,) * 2, n)
-    mine, _, table, free = fast._scratch(fk, dm, 2)
-    sync = np.zeros(3, dtype=np.int64)
+    table = fast._helper_table(fk, fast._store(dm), 1)
+    block, flags, sync = _block(fk, dm, out, n, step, table, with_v=False)
+    scratch = fk.new_scratch(dm.nq, dm.nv, dm.n_nodes, dm.nframes)
     slots = _parallel.acquire_slots(1)
     try:
-        joined = fk.fk_shared(slots, table, strided, fast._EMPTY2,
-                              fast._opts(False, False, 1, False, step),
-                              fast._opts(False, False, 0, False, step),
-                              *fast.packed(dm).model_args(), *flats, layout,
-                              np.empty(-(-n // step), dtype=np.int8), sync, mine)
+        joined = fk.fk_call(block, strided, fast._EMPTY2, scratch, slots)
     finally:
         _parallel.release_slots()
-        free.append(mine)
-    assert joined == 0 and sync[1] == -(-n // step)
+    assert joined == 0 and sync[1] == len(flags)
     assert np.array_equal(out[0], fast.run_kernel(dm, Q, threads=1)[0])
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import weakref
 
 import numpy as np
 import pytest
@@ -326,10 +327,16 @@ def test_output_arrays_of_any_stride_and_bad_ones(monkeypatch):
                                      None))
 
 
+def _calls_on(dm, arr):
+    """The kept call records (fast._Call) of the model for the output array ``arr``."""
+    return {k[1:]: c for k, c in fast._store(dm)["calls"].items() if k[0] == id(arr)}
+
+
 def test_reused_outputs_are_checked_once_per_call_kind_and_stay_right():
-    """An empty_outputs tuple keeps what its first call derived (views, layout) for the
-    next call of the same kind; another n, v or frames is checked anew; a shorter view
-    (the chunked driver's last chunk) and a locked array are handled."""
+    """A call keeps what it derived from its output arrays (layout, plan, call block) for
+    the next call of the same kind on the same arrays; another n, v, frames or thread
+    count gets its own; a shorter view (the chunked driver's last chunk), an array locked
+    or reshaped in place, and another array at a recycled id are handled."""
     model, dm = _model("panda")
     n = BLOCK + 40
     Q, V = _inputs(model, n, seed=23)
@@ -338,13 +345,17 @@ def test_reused_outputs_are_checked_once_per_call_kind_and_stay_right():
     out = fast.empty_outputs(dm, n, velocities=True, frames=True)
     for _ in range(2):
         out[0].fill(np.nan)
-        fast.run_kernel(dm, Qc, V, out=out)
+        fast.run_kernel(dm, Qc, V, out=out, threads=2)
         assert _rel(out[0], ref._node_dq) <= KERNEL_REFERENCE
         assert _rel(out[1], ref._node_twist) <= KERNEL_REFERENCE
-    assert list(out.prepared) == [(n, True, False)]
-    fast.run_kernel(dm, Qc, out=out, frames=True)  # another kind of call: its own entry
+    assert list(_calls_on(dm, out[0])) == [(n, True, False, 2)]
+    kept = _calls_on(dm, out[0])[n, True, False, 2]
+    fast.run_kernel(dm, Qc, V, out=out, threads=2)
+    assert _calls_on(dm, out[0])[n, True, False, 2] is kept  # made once
+    fast.run_kernel(dm, Qc, out=out, frames=True, threads=2)  # another kind: its own entry
     assert _rel(out[2], ref._frame_rows()) <= KERNEL_REFERENCE
-    assert len(out.prepared) == 2
+    fast.run_kernel(dm, Qc, V, out=out, threads=1)
+    assert len(_calls_on(dm, out[0])) == 3
     short = out.trimmed(100)
     assert short[0].shape == (dm.n_nodes, 8, 100) and np.shares_memory(short[0], out[0])
     fast.run_kernel(dm, Qc[:100], V[:100], out=short)
@@ -353,7 +364,51 @@ def test_reused_outputs_are_checked_once_per_call_kind_and_stay_right():
         fast.run_kernel(dm, Qc[:99], out=short)  # the n of the call is checked
     out[1].flags.writeable = False
     with pytest.raises(ValueError, match=r"out\[1\] \(node twists\) must be a writeable"):
-        fast.run_kernel(dm, Qc, V, out=out)
+        fast.run_kernel(dm, Qc, V, out=out, threads=2)
+    out[1].flags.writeable = True
+    # an array reshaped in place keeps its id but no longer fits its kept call
+    plain = np.empty((dm.n_nodes, 8, n))
+    fast.run_kernel(dm, Qc, out=(plain, None, None, None), threads=2)
+    assert _rel(plain, ref._node_dq) <= KERNEL_REFERENCE
+    plain.shape = (dm.n_nodes * 8, n)
+    with pytest.raises(ValueError, match=r"out\[0\].*shape"):
+        fast.run_kernel(dm, Qc, out=(plain, None, None, None), threads=2)
+    # a kept call refers to its arrays weakly: a dropped array is freed, and a new one
+    # at the same id is not taken for it
+    plain = np.empty((dm.n_nodes, 8, n))
+    fast.run_kernel(dm, Qc, out=(plain, None, None, None), threads=2)
+    ref_plain = weakref.ref(plain)
+    del plain
+    assert ref_plain() is None
+    for _ in range(20):  # (CPython often recycles the id at once)
+        again = np.empty((dm.n_nodes, 8, n))
+        again.fill(np.nan)
+        fast.run_kernel(dm, Qc, out=(again, None, None, None), threads=2)
+        assert _rel(again, ref._node_dq) <= KERNEL_REFERENCE
+        del again
+
+
+def test_a_kept_call_does_not_hold_a_dropped_result_from_the_pool():
+    """Fresh results in a loop: the pool hands out the same buffers once the previous
+    result is dropped, and the call kept for them is reused; results that are kept get
+    buffers of their own and stay right."""
+    model, dm = _model("panda")
+    n = 3000
+    Q, V = _inputs(model, n, seed=29)
+    Qc = dm.check_configuration(Q)
+    ref = reference(dm, Q, V)
+    first = fast.run_kernel(dm, Qc, V, threads=2)
+    address = first[0].__array_interface__["data"][0]
+    del first
+    again = fast.run_kernel(dm, Qc, V, threads=2)
+    assert again[0].__array_interface__["data"][0] == address  # the same buffer
+    held = [again] + [fast.run_kernel(dm, Qc[::-1].copy(), V[::-1].copy(), threads=2)
+                      for _ in range(2)]
+    assert len({h[0].__array_interface__["data"][0] for h in held}) == 3
+    assert _rel(held[0][0], ref._node_dq) <= KERNEL_REFERENCE
+    for h in held[1:]:
+        assert _rel(h[0][:, :, ::-1], ref._node_dq) <= KERNEL_REFERENCE
+        assert _rel(h[1][:, :, ::-1], ref._node_twist) <= KERNEL_REFERENCE
 
 
 @pytest.mark.parametrize("bad", [0, -2, 1.5, True, "2"])

@@ -15,7 +15,7 @@ Between jobs a helper spins for a while without the GIL in its *job slot* (an in
 layout ``SLOT_*`` below). A compiled caller can hand it a job there directly — without
 Python, the GIL or numba's argument unboxing on the helper's side, which made a helper
 join 25–50 µs late: :func:`acquire_slots` gives the slots' addresses (and wakes helpers
-that sleep); the compiled side (``dualkin.bridge.fast._fk.fk_shared`` and ``serve``,
+that sleep); the compiled side (``dualkin.bridge.fast._fk.fk_call`` and ``serve``,
 registered with :func:`set_native_server`) publishes, runs and withdraws the job.
 """
 

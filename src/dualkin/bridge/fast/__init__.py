@@ -247,9 +247,16 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     shapes (reused across calls by the chunked driver, :mod:`dualkin.bridge.chunked`);
     arrays from :func:`empty_outputs` (64-byte aligned rows) let the kernel stream its
     stores to memory, which is faster for outputs beyond the caches (:mod:`.buffers`).
-    ``threads``: threads to share the blocks with (default :func:`threads`, the CPUs of
-    this process); batches of fewer than :data:`PARALLEL_MIN_BATCH` run on the caller
-    only. Inputs are not checked here: use :func:`forward_kinematics`.
+    Two calls must not write the same arrays at once. ``threads``: threads to share the
+    blocks with (default :func:`threads`, the CPUs of this process); batches of fewer than
+    :data:`PARALLEL_MIN_BATCH` run on the caller only. Inputs are not checked here: use
+    :func:`forward_kinematics`.
+
+    What a call derives from its output arrays — their layout, the plan of blocks, the
+    call block the compiled side reads (:func:`~dualkin.bridge.fast._fk.fill_block`) — is
+    kept per model for the next call of the same kind on the same arrays (:class:`_Call`),
+    so that a loop over chunks, or over fresh results that it drops (the result pool then
+    hands out the same arrays), pays for it once.
     """
     fk = _FK if _FK is not None else _kernel_module()
     n = q2.shape[0]
@@ -260,48 +267,106 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     else:
         raise ValueError(f"threads must be an int >= 1 or None, got {threads!r}")
     with_v = v2 is not None
-    store = _store(dm)
+    frames = bool(frames)
+    store = _SCRATCH.get(id(dm))
+    if store is None:
+        store = _store(dm)
+    trusted = out is None  # our own arrays: their layout needs no check
+    if trusted:
+        out = empty_outputs(dm, n, velocities=with_v, frames=frames, pool=True)
+    node_dq, node_tw, frame_dq, frame_tw = out
+    wanted = (node_dq, node_tw if with_v else None, frame_dq if frames else None,
+              frame_tw if (frames and with_v) else None)
+    calls = store["calls"]
+    key = (id(node_dq), n, with_v, frames, nthreads)
+    call = calls.get(key)
+    if call is None or not call.fits(wanted):
+        call = _new_call(fk, dm, store, out, wanted, n, with_v, frames, nthreads, trusted)
+        if len(calls) >= 64:  # (many batch sizes or arrays: a dask array's blocks, say)
+            calls.clear()
+        calls[key] = call
+    vx = v2 if with_v else _EMPTY2
+    # the slots first: a sleeping helper is woken there, and wakes while this call starts
+    slots = _threads.acquire_slots(call.nthreads - 1) if call.nthreads > 1 else _NO_SLOTS
+    free = store["free"]
+    try:
+        mine = free.pop()
+    except IndexError:  # (the first call, or calls from several Python threads at once)
+        mine = fk.new_scratch(*store["sizes"])
+    try:
+        if slots is not None:  # helpers get the job in their slots (no GIL, _fk.fk_call)
+            fk.fk_call(call.block, q2, vx, mine, slots)
+            done = call
+        else:  # another thread's call holds the slots: share through Python jobs, with a
+            # block of its own (a late job must not meet a later call's counters)
+            done = _new_call(fk, dm, store, out, wanted, n, with_v, frames, nthreads, True)
+            jobs = [(done.block, q2, vx, w, False) for w in store["helpers"][: done.nthreads - 1]]
+            _threads.run_shared(fk.fk_part, jobs, (done.block, q2, vx, mine, True),
+                                done.nthreads)
+    finally:
+        if slots is not None and slots is not _NO_SLOTS:
+            _threads.release_slots()
+        free.append(mine)
+    if done.sync[2]:
+        _recompute_flagged(dm, q2, v2, done.flags, done.step, node_dq, node_tw, frame_dq,
+                           frame_tw)
+    return node_dq, node_tw, frame_dq, frame_tw
+
+
+class _Call:
+    """One kind of kernel call (n, v, frames, threads) on one set of output arrays, made
+    ready once by :func:`_new_call` and kept in the model's store (:func:`run_kernel`).
+
+    ``block``: the call block (int64, :func:`~dualkin.bridge.fast._fk.fill_block`),
+    ``flags``, ``sync``: the per-block flags and the counters it points to, ``step``,
+    ``nthreads``: the plan. The output arrays are referred to weakly — a kept call must
+    not keep a dropped result's buffers from the result pool — with their shapes and
+    strides, so that :meth:`fits` tells whether the arrays of a call are the very ones
+    the block addresses; ``keep`` holds the other arrays it addresses.
+    """
+
+    __slots__ = ("block", "flags", "sync", "step", "nthreads", "keep", "_checks")
+
+    def fits(self, wanted) -> bool:
+        """Whether a call writing ``wanted`` (the arrays used, None for the others) may
+        use this one's block: the same array objects, still of the same geometry and
+        writeable (a user may lock or reshape an array in place)."""
+        for k, ref, geometry in self._checks:
+            a = wanted[k]
+            if ref() is not a or not a.flags.writeable or (a.shape, a.strides) != geometry:
+                return False
+        return True
+
+
+_NO_SLOTS = np.zeros(0, dtype=np.int64)
+
+
+def _new_call(fk, dm, store, out, wanted, n, with_v, frames, nthreads, trusted) -> _Call:
+    """A :class:`_Call` for these arrays (checked unless ``trusted``: arrays of
+    :func:`empty_outputs`), its block filled in."""
     plans = store["plans"]
     plan = plans.get((n, nthreads))
     if plan is None:
-        if len(plans) > 256:  # (many batch sizes: a dask array's blocks, say)
+        if len(plans) > 256:  # (many batch sizes: a dask array's blocks)
             plans.clear()
         plan = plans[n, nthreads] = _plan(fk, n, nthreads)
-    step, nblocks, nthreads = plan
-    # the slots first: a sleeping helper is woken there, and wakes while this call is set up
-    slots = _threads.acquire_slots(nthreads - 1) if nthreads > 1 else None
-    mine = None
-    try:
-        trusted = out is None  # our own arrays: their layout needs no check
-        if trusted:
-            out = empty_outputs(dm, n, velocities=with_v, frames=frames, pool=True)
-        node_dq, node_tw, frame_dq, frame_tw = out
-        flats, layout, stream = _prepared_outputs(out, n, dm.n_nodes, dm.nframes, with_v,
-                                                  frames, trusted)
-        flags = np.empty(nblocks, dtype=np.int8)
-        sync = np.zeros(3, dtype=np.int64)  # blocks claimed, blocks done, blocks flagged
-        head = (q2, v2 if with_v else _EMPTY2)
-        tail = store["model_args"] + (flats[0], flats[1], flats[2], flats[3], layout, flags,
-                                      sync)
-        mine, helpers, table, free = _scratch(fk, dm, nthreads, store)
-        if slots is not None:  # helpers get the job in their slots (no GIL, _fk.fk_shared)
-            _shared_module().fk_shared(slots, table, *head, _opts(with_v, frames, 1, stream, step),
-                                       _opts(with_v, frames, 0, stream, step), *tail, mine)
-        elif nthreads > 1:  # another thread's call holds the slots: share through Python jobs
-            helper = head + (_opts(with_v, frames, 0, stream, step),) + tail
-            caller = head + (_opts(with_v, frames, 1, stream, step),) + tail + (mine,)
-            _threads.run_shared(fk.fk_blocks, [helper + (w,) for w in helpers], caller,
-                                nthreads)
-        else:
-            fk.fk_blocks(*head, _opts(with_v, frames, 1, stream, step), *tail, mine)
-    finally:
-        if slots is not None:
-            _threads.release_slots()
-        if mine is not None:
-            free.append(mine)
-    if sync[2]:
-        _recompute_flagged(dm, q2, v2, flags, step, node_dq, node_tw, frame_dq, frame_tw)
-    return node_dq, node_tw, frame_dq, frame_tw
+    step, nblocks, nt = plan
+    flats, layout, stream = _prepared_outputs(out, wanted, n, dm.n_nodes, dm.nframes, trusted)
+    table = _helper_table(fk, store, nt - 1)
+    call = _Call()
+    call.step, call.nthreads = step, nt
+    call.flags = np.empty(nblocks, dtype=np.int8)
+    call.sync = np.zeros(3, dtype=np.int64)  # blocks claimed, blocks done, blocks flagged
+    call.block = np.empty(fk.CALL_SIZE, dtype=np.int64)
+    opts = _opts(with_v, frames, 1, stream, step)
+    helper_opts = _opts(with_v, frames, 0, stream, step)
+    model = store["model_args"]
+    fk.fill_block(call.block, table, opts, helper_opts, *model, *flats, layout, call.flags,
+                  call.sync)
+    call.keep = (table, opts, helper_opts, model, layout)
+    call._checks = [(k, weakref.ref(a), (a.shape, a.strides)) for k, a in enumerate(wanted)
+                    if a is not None]
+    return call
 
 
 def _plan(fk, n: int, nthreads: int) -> tuple:
@@ -384,25 +449,14 @@ def _flat_view(arr, span):
     return np.lib.stride_tricks.as_strided(arr, shape=(span,), strides=(8,))
 
 
-def _prepared_outputs(out, n, nn, nf, with_v, frames, trusted):
-    """``(flats, layout, stream)`` of the output arrays a call writes, checked unless
-    ``trusted``.
+def _prepared_outputs(out, wanted, n, nn, nf, trusted):
+    """``(flats, layout, stream)`` of the output arrays ``wanted`` (the arrays of ``out`` a
+    call writes, None for the others), checked unless ``trusted``.
 
     An :class:`~dualkin.bridge.fast.buffers.Outputs` of :func:`empty_outputs` carries the
-    flat views and keeps the result for its next call with the same n, v and frames (the
-    arrays of a tuple cannot change; only their writeable flag is looked at again); its
-    arrays are aligned and padded by construction, so only their shapes are checked (at
-    that first call, 15–35 µs less than the full check in a chunked run, measured).
+    flat views; its arrays are aligned and padded by construction, so only their shapes
+    are checked.
     """
-    key = (n, with_v, frames)
-    kept = getattr(out, "prepared", None)
-    if kept is not None:
-        hit = kept.get(key)
-        if hit is not None and all(a.flags.writeable for a in hit[3]):  # (a user may lock one)
-            return hit[:3]
-    node_dq, node_tw, frame_dq, frame_tw = out
-    wanted = (node_dq, node_tw if with_v else None, frame_dq if frames else None,
-              frame_tw if (frames and with_v) else None)
     used = [a for a in wanted if a is not None]
     known = getattr(out, "flats", None)
     if known is not None:  # (plain loops: generators cost ≈ 1 µs each here)
@@ -422,15 +476,12 @@ def _prepared_outputs(out, n, nn, nf, with_v, frames, trusted):
             strides[k] = (st[0] // 8, st[1] // 8)
             nbytes += a.nbytes
     if known is not None:
-        layout = _layout(strides)
-        stream = nbytes >= STREAM_MIN_BYTES
-    else:  # (a wrong shape of an Outputs is reported here too)
-        flats, layout = _flatten_outputs(wanted, (8, 6, 8, 6), (nn, nn, nf, nf), n, trusted)
-        # arrays from empty_outputs are streamable by construction (checking costs 1 µs each)
-        stream = (sum(a.nbytes for a in used) >= STREAM_MIN_BYTES
-                  and (trusted or all(streamable(a) for a in used)))
-    if kept is not None and not trusted:  # (a fresh result's tuple is dropped after the call)
-        kept[key] = (flats, layout, stream, used)
+        return flats, _layout(strides), nbytes >= STREAM_MIN_BYTES
+    # (a wrong shape of an Outputs is reported here too)
+    flats, layout = _flatten_outputs(wanted, (8, 6, 8, 6), (nn, nn, nf, nf), n, trusted)
+    # arrays from empty_outputs are streamable by construction (checking costs 1 µs each)
+    stream = (sum(a.nbytes for a in used) >= STREAM_MIN_BYTES
+              and (trusted or all(streamable(a) for a in used)))
     return flats, layout, stream
 
 
@@ -493,40 +544,31 @@ def _store(dm) -> dict:
     store = _SCRATCH.get(id(dm))
     if store is None:
         store = {"sizes": (dm.nq, dm.nv, dm.n_nodes, dm.nframes), "free": [], "helpers": [],
-                 "table": np.zeros((0, 2), dtype=np.int64), "plans": {},
+                 "table": np.zeros((0, 2), dtype=np.int64), "plans": {}, "calls": {},
                  "model_args": packed(dm).model_args()}
         _SCRATCH[id(dm)] = store
         weakref.finalize(dm, _SCRATCH.pop, id(dm), None)
     return store
 
 
-def _scratch(fk, dm, nthreads: int, store=None) -> tuple:
-    """Work arrays for one call: ``(caller's, helpers' list, helpers' table, free list)``.
+def _helper_table(fk, store, nhelpers: int) -> np.ndarray:
+    """The helpers' work arrays as an int64 ``(nhelpers, 2)`` table (address, size in
+    doubles of each) for a call block (:func:`~dualkin.bridge.fast._fk.fill_block`).
 
-    Each is made by :func:`~dualkin.bridge.fast._fk.new_scratch` (frames included) and
-    kept between calls, per model: at 528 configurations per block it is 0.6–6 MB (23 MB
-    with the frames of tiago_dual), which malloc would map and the OS zero on every call,
-    and node 0's rows are filled in once. A helper thread runs its jobs one after the
-    other, so helper k always gets the same array (the table: int64 ``(helpers, 2)``,
-    address and size in doubles of each, for :func:`~dualkin.bridge.fast._fk.fk_shared`);
-    the caller's is taken from the free list (so that calls from several Python threads at
-    once never share one) and must be appended to it again when the call is over.
+    Each work array is made by :func:`~dualkin.bridge.fast._fk.new_scratch` (frames
+    included) and kept between calls, per model (``store["helpers"]``; the caller's are
+    taken from ``store["free"]`` for the call and given back, so that calls from several
+    Python threads at once never share one): at 528 configurations per block it is
+    0.6–6 MB (23 MB with the frames of tiago_dual), which malloc would map and the OS
+    zero on every call, and node 0's rows are filled in once. A helper thread runs its
+    jobs one after the other, so helper k always gets the same array.
     """
-    if store is None:
-        store = _store(dm)
-    free = store["free"]
-    try:
-        mine = free.pop()
-    except IndexError:
-        mine = fk.new_scratch(*store["sizes"])
     helpers = store["helpers"]
-    if len(helpers) < nthreads - 1:
-        while len(helpers) < nthreads - 1:
+    if len(helpers) < nhelpers:
+        while len(helpers) < nhelpers:
             helpers.append(fk.new_scratch(*store["sizes"]))
         store["table"] = np.array([[address(w), w.size] for w in helpers], dtype=np.int64)
-    if len(helpers) == nthreads - 1:
-        return mine, helpers, store["table"], free
-    return mine, helpers[: nthreads - 1], store["table"][: nthreads - 1], free
+    return store["table"][:nhelpers]
 
 
 def _recompute_flagged(dm, q2, v2, flags, block, node_dq, node_tw, frame_dq, frame_tw):
@@ -656,7 +698,7 @@ def warm_up() -> dict:
 
 
 def _warm_fk(fk) -> None:
-    """One tiny call of fk_blocks with the argument types used in production."""
+    """One tiny call of each compiled entry with the argument types used in production."""
     from ..model import JointKind
 
     nn, nf, nq, nv = 2, 1, 1, 1
@@ -673,14 +715,13 @@ def _warm_fk(fk) -> None:
             np.empty((nf, 6, 1)))
     flats, layout = _flatten_outputs(outs, (8, 6, 8, 6), (nn, nn, nf, nf), 1)
     opts = np.array([1, 1, 1, 0, 8], dtype=np.int64)
-    args = (np.zeros((1, nq)), np.zeros((1, nv)), opts, *model, *flats, layout,
-            np.empty(1, dtype=np.int8), np.zeros(3, dtype=np.int64),
-            fk.new_scratch(nq, nv, nn, nf))
-    fk.fk_blocks(*args)
-    # the shared call, with no helper (what its helpers run is compiled with serve)
-    args[-2][:] = 0
-    _shared_module().fk_shared(np.zeros(0, dtype=np.int64), np.zeros((0, 2), dtype=np.int64),
-                               *args[:3], opts, *args[3:])
+    block = np.empty(fk.CALL_SIZE, dtype=np.int64)
+    fk.fill_block(block, np.zeros((0, 2), dtype=np.int64), opts, opts, *model, *flats, layout,
+                  np.empty(1, dtype=np.int8), np.zeros(3, dtype=np.int64))
+    q, v, scratch = np.zeros((1, nq)), np.zeros((1, nv)), fk.new_scratch(nq, nv, nn, nf)
+    # the call with no helper (what the helpers run is compiled with serve)
+    _shared_module().fk_call(block, q, v, scratch, _NO_SLOTS)
+    fk.fk_part(block, q, v, scratch, True)  # (its counters say every block is done)
 
 
 def compare_with_reference(dm, q, v=None, *, frames: bool = True) -> dict:

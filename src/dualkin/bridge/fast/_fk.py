@@ -66,7 +66,7 @@ from ..._parallel import (
 # block (≈ 0.9 ns per node and configuration at blocks of 512), and the counts of the
 # model and output arrays are shared by both threads' cache lines. Without NRT the
 # kernel's fixed cost at 8 configurations fell from 7.0 to 3.5 µs (ur5), a 50-joint
-# chain from 30.8 to 13.9 µs, and numba's unboxing of the 20 arguments of fk_shared no
+# chain from 30.8 to 13.9 µs, and numba's unboxing of the 20 arguments of a call no
 # longer allocates a MemInfo for each (dispatch 2.1 → 1.1 µs for 17 arrays). The price:
 # these functions allocate no arrays and return none (the caller's arrays, views of
 # them and :func:`dualkin._jit.array_at` views of published memory only), which is how
@@ -1089,20 +1089,25 @@ ANGLE_LIMIT = SINCOS_LIMIT
 
 
 # ---------------------------------------------------------------------------------------
-# One call shared with the helper threads without the GIL.
+# One call, shared with the helper threads without the GIL.
 #
 # These functions live in this file on purpose: numba's cache checks only the source file
 # of the function it loads, and they embed fk_blocks — kept elsewhere, an edit of the
 # kernel would leave them running the old one from the cache.
 #
-# :func:`fk_shared` is what the calling thread runs: it publishes the call — the address
-# and shape of every argument of :func:`fk_blocks` — in each
-# helper's job slot (an int64 array, layout in :mod:`dualkin._parallel`), rings the slot's
-# doorbell, takes blocks itself, and before returning either withdraws the job from a
-# helper that never picked it up or waits until the helper is out of it. :func:`serve` is
-# what a helper runs between jobs: it spins on its slot (``pause``), accepts a posted job
-# with a compare-and-swap, views the published memory as arrays (:func:`dualkin._jit.array_at`) and runs
-# ``fk_blocks`` on it.
+# A call is described by a *call block*: an int64 array of CALL_SIZE words holding the
+# address and shape of every argument of :func:`fk_blocks` except q, v and the scratch
+# (:func:`fill_block`, layout ``B_*`` below). :mod:`dualkin.bridge.fast` fills one per
+# kind of call and set of output arrays and keeps it, so a call that repeats (the chunked
+# driver's chunks, a loop over batches of one size) passes numba five arguments, not 20:
+# :func:`fk_call` is what the calling thread runs. It clears the block's counters,
+# publishes the job — q, v, the helper's scratch and the block's words — in each
+# helper's job slot (an int64 array, layout in :mod:`dualkin._parallel`), rings the
+# slot's doorbell, takes blocks itself, and before returning either withdraws the job from
+# a helper that never picked it up or waits until the helper is out of it.
+# :func:`serve` is what a helper runs between jobs: it spins on its slot (``pause``),
+# accepts a posted job with a compare-and-swap, views the published memory as arrays
+# (:func:`dualkin._jit.array_at`) and runs ``fk_blocks`` on it.
 #
 # Why: handing a job to a helper through Python (a queue, the GIL, numba's argument
 # unboxing in the helper) made the helper join 25–50 µs after the caller, most of a call at
@@ -1111,26 +1116,53 @@ ANGLE_LIMIT = SINCOS_LIMIT
 # block itself.
 #
 # Memory safety: every array the helper views belongs to the caller's Python frame, which
-# stays inside :func:`fk_shared` until each helper has either been withdrawn or marked the
-# job finished; the helper's own scratch (published too) is kept alive by
-# :mod:`dualkin.bridge.fast`'s scratch store.
+# stays inside :func:`fk_call` until each helper has either been withdrawn or marked the
+# job finished; the block, its counters and flags and the helpers' scratch (published too)
+# are kept alive by :mod:`dualkin.bridge.fast`'s call records and scratch store. After
+# fk_call returns no thread touches the block's counters, so the next call may reuse them.
+
+# words of a call block (each array: its address then its shape, one word per axis)
+B_OPTS = 0  # the caller's opts (wait set)
+B_HELPER_OPTS = 2  # the helpers' opts (wait clear); from here to B_TABLE: what is published
+B_INTS = 4
+B_REALS = 7
+B_ROW_LIMIT = 10
+B_FRAME_NODE = 12
+B_F = 14
+B_UNITS = 17
+B_OUT_DQ = 20
+B_OUT_TW = 22
+B_OUT_F = 24
+B_OUT_FT = 26
+B_LAYOUT = 28
+B_FLAGS = 30
+B_SYNC = 32
+B_TABLE = 34  # the helpers' scratch: int64 (helpers, 2), address and size in doubles
+B_DENSE = 37  # 1 when every array above is contiguous (the helpers may view them)
+CALL_SIZE = 38
+
+# a job in a helper's slot, from SLOT_ARGS: q, v (address, rows, columns), the helper's
+# scratch (address, doubles), then the block's words B_HELPER_OPTS … B_TABLE − 1
+J_Q = SLOT_ARGS
+J_V = SLOT_ARGS + 3
+J_SCRATCH = SLOT_ARGS + 6
+J_BLOCK = SLOT_ARGS + 8
+assert J_BLOCK + B_TABLE - B_HELPER_OPTS <= SLOT_SIZE
 
 
 @njit(_nrt=False, cache=True, nogil=True)
-def _put1(slot, k, arr):
-    """Publish a contiguous 1-d array at slot[k]: address, length."""
-    slot[k] = arr.ctypes.data
-    slot[k + 1] = arr.shape[0]
-    return k + 2
+def _put1(block, k, arr):
+    """Publish a contiguous 1-d array at block[k]: address, length."""
+    block[k] = arr.ctypes.data
+    block[k + 1] = arr.shape[0]
 
 
 @njit(_nrt=False, cache=True, nogil=True)
-def _put2(slot, k, arr):
-    """Publish a C-contiguous 2-d array at slot[k]: address, rows, columns."""
-    slot[k] = arr.ctypes.data
-    slot[k + 1] = arr.shape[0]
-    slot[k + 2] = arr.shape[1]
-    return k + 3
+def _put2(block, k, arr):
+    """Publish a C-contiguous 2-d array at block[k]: address, rows, columns."""
+    block[k] = arr.ctypes.data
+    block[k + 1] = arr.shape[0]
+    block[k + 2] = arr.shape[1]
 
 
 @njit(_nrt=False, cache=True, nogil=True)
@@ -1147,102 +1179,117 @@ def _dense2(a):
 
 
 @njit(_nrt=False, cache=True, nogil=True, inline="always")
-def _f1(slot, k):
-    return array_at(slot[k], slot[k + 1], np.float64)
+def _f1(w, k):
+    return array_at(w[k], w[k + 1], np.float64)
 
 
 @njit(_nrt=False, cache=True, nogil=True, inline="always")
-def _i1(slot, k):
-    return array_at(slot[k], slot[k + 1], np.int64)
+def _i1(w, k):
+    return array_at(w[k], w[k + 1], np.int64)
 
 
 @njit(_nrt=False, cache=True, nogil=True, inline="always")
-def _f2(slot, k):
-    return array_at(slot[k], (slot[k + 1], slot[k + 2]), np.float64)
+def _f2(w, k):
+    return array_at(w[k], (w[k + 1], w[k + 2]), np.float64)
 
 
 @njit(_nrt=False, cache=True, nogil=True, inline="always")
-def _i2(slot, k):
-    return array_at(slot[k], (slot[k + 1], slot[k + 2]), np.int64)
+def _i2(w, k):
+    return array_at(w[k], (w[k + 1], w[k + 2]), np.int64)
+
+
+@njit(_nrt=False, cache=True, nogil=True)
+def fill_block(block, helper_scratch, opts, helper_opts, ints, reals, row_limit, frame_node,
+               F, units, out_dq, out_tw, out_f, out_ft, layout, flags, sync):
+    """Write a call's arguments (those of :func:`fk_blocks` but q, v and scratch) into
+    ``block`` (int64, :data:`CALL_SIZE` words, layout ``B_*``).
+
+    ``opts`` is the caller's (``wait`` set), ``helper_opts`` the helpers' (``wait``
+    clear); ``helper_scratch`` int64 ``(helpers, 2)``: address and size (doubles) of each
+    helper's scratch. The arrays must outlive every call made with the block.
+    """
+    _put1(block, B_OPTS, opts)
+    _put1(block, B_HELPER_OPTS, helper_opts)
+    _put2(block, B_INTS, ints)
+    _put2(block, B_REALS, reals)
+    _put1(block, B_ROW_LIMIT, row_limit)
+    _put1(block, B_FRAME_NODE, frame_node)
+    _put2(block, B_F, F)
+    _put2(block, B_UNITS, units)
+    _put1(block, B_OUT_DQ, out_dq)
+    _put1(block, B_OUT_TW, out_tw)
+    _put1(block, B_OUT_F, out_f)
+    _put1(block, B_OUT_FT, out_ft)
+    _put1(block, B_LAYOUT, layout)
+    block[B_FLAGS] = flags.ctypes.data
+    block[B_FLAGS + 1] = flags.shape[0]
+    _put1(block, B_SYNC, sync)
+    _put2(block, B_TABLE, helper_scratch)
+    dense = (_dense2(ints) and _dense2(reals) and _dense2(F) and _dense2(units)
+             and _dense1(opts) and _dense1(helper_opts) and _dense1(row_limit)
+             and _dense1(frame_node) and _dense1(out_dq) and _dense1(out_tw)
+             and _dense1(out_f) and _dense1(out_ft) and _dense1(layout) and _dense1(flags)
+             and _dense1(sync) and _dense2(helper_scratch))
+    block[B_DENSE] = 1 if dense else 0
+
+
+@njit(_nrt=False, cache=True, nogil=True)
+def _run(q, v, scratch, w, k, opts_at):
+    """fk_blocks with q, v, scratch and the other arguments from the words ``w`` (a call
+    block at k = 0, or a slot's copy of its words from B_HELPER_OPTS at k = J_BLOCK −
+    B_HELPER_OPTS), opts at word ``opts_at``."""
+    fk_blocks(q, v, _i1(w, opts_at), _i2(w, k + B_INTS), _f2(w, k + B_REALS),
+              _f1(w, k + B_ROW_LIMIT), _i1(w, k + B_FRAME_NODE), _f2(w, k + B_F),
+              _i2(w, k + B_UNITS), _f1(w, k + B_OUT_DQ), _f1(w, k + B_OUT_TW),
+              _f1(w, k + B_OUT_F), _f1(w, k + B_OUT_FT), _i1(w, k + B_LAYOUT),
+              array_at(w[k + B_FLAGS], w[k + B_FLAGS + 1], np.int8), _i1(w, k + B_SYNC),
+              scratch)
+
+
+@njit(_nrt=False, cache=True, nogil=True)
+def _publish(slot, block, q, v, scratch_address, scratch_size):
+    """Write one job into ``slot`` from SLOT_ARGS: q, v, the helper's scratch, the block's
+    words (layout ``J_*``); the doorbell is rung by the caller."""
+    _put2(slot, J_Q, q)
+    _put2(slot, J_V, v)
+    slot[J_SCRATCH] = scratch_address
+    slot[J_SCRATCH + 1] = scratch_size
+    for k in range(B_HELPER_OPTS, B_TABLE):
+        slot[J_BLOCK + k - B_HELPER_OPTS] = block[k]
 
 
 @njit(_nrt=False, cache=True, nogil=True)
 def _run_posted(slot):
-    """Run the job published in ``slot`` (argument order of :func:`_publish`)."""
-    k = SLOT_ARGS
-    q = _f2(slot, k)
-    v = _f2(slot, k + 3)
-    opts = _i1(slot, k + 6)
-    ints = _i2(slot, k + 8)
-    reals = _f2(slot, k + 11)
-    row_limit = _f1(slot, k + 14)
-    frame_node = _i1(slot, k + 16)
-    F = _f2(slot, k + 18)
-    units = _i2(slot, k + 21)
-    out_dq = _f1(slot, k + 24)
-    out_tw = _f1(slot, k + 26)
-    out_f = _f1(slot, k + 28)
-    out_ft = _f1(slot, k + 30)
-    layout = _i1(slot, k + 32)
-    flags = array_at(slot[k + 34], slot[k + 35], np.int8)
-    sync = _i1(slot, k + 36)
-    scratch = _f1(slot, k + 38)
-    fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, out_tw, out_f,
-              out_ft, layout, flags, sync, scratch)
+    """Run the job published in ``slot`` (layout ``J_*``, :func:`_publish`)."""
+    k = J_BLOCK - B_HELPER_OPTS
+    _run(_f2(slot, J_Q), _f2(slot, J_V), _f1(slot, J_SCRATCH), slot, k, k + B_HELPER_OPTS)
 
 
 @njit(_nrt=False, cache=True, nogil=True)
-def _publish(slot, q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, out_tw,
-             out_f, out_ft, layout, flags, sync, scratch_address, scratch_size):
-    """Write the addresses and shapes of one job's arguments into ``slot`` from SLOT_ARGS."""
-    k = _put2(slot, SLOT_ARGS, q)
-    k = _put2(slot, k, v)
-    k = _put1(slot, k, opts)
-    k = _put2(slot, k, ints)
-    k = _put2(slot, k, reals)
-    k = _put1(slot, k, row_limit)
-    k = _put1(slot, k, frame_node)
-    k = _put2(slot, k, F)
-    k = _put2(slot, k, units)
-    k = _put1(slot, k, out_dq)
-    k = _put1(slot, k, out_tw)
-    k = _put1(slot, k, out_f)
-    k = _put1(slot, k, out_ft)
-    k = _put1(slot, k, layout)
-    slot[k] = flags.ctypes.data
-    slot[k + 1] = flags.shape[0]
-    k = _put1(slot, k + 2, sync)
-    slot[k] = scratch_address
-    slot[k + 1] = scratch_size
+def fk_call(block, q, v, scratch, slots):
+    """:func:`fk_blocks` of the call ``block`` on this thread and the helpers of ``slots``.
 
-
-@njit(_nrt=False, cache=True, nogil=True)
-def fk_shared(slots, helper_scratch, q, v, opts, helper_opts, ints, reals, row_limit,
-              frame_node, F, units, out_dq, out_tw, out_f, out_ft, layout, flags, sync,
-              scratch):
-    """:func:`~dualkin.bridge.fast._fk.fk_blocks` on this thread and the helpers of ``slots``.
-
-    ``slots``: int64 addresses of the helpers' job slots; ``helper_scratch`` int64
-    ``(helpers, 2)``: address and size (doubles) of each helper's scratch. ``opts`` is
-    this thread's (``wait`` set), ``helper_opts`` the helpers' (``wait`` clear); the other
-    arguments are those of ``fk_blocks`` (if one is not contiguous the call runs here
-    alone). Returns the number of helpers that took part in the call.
+    ``block``: a call block (:func:`fill_block`); its counters are cleared here, its
+    flags written (read ``sync[2]``, flagged blocks, after the call). ``q``, ``v``,
+    ``scratch``: this call's inputs and this thread's work array. ``slots``: int64
+    addresses of the helpers' job slots (as many as the block's scratch table has rows at
+    most; none: this thread alone). If an argument is not contiguous the call runs here
+    alone (the helpers view published memory as dense arrays). Returns the number of
+    helpers that took part in the call.
     """
-    nh = slots.shape[0]
-    if not (_dense2(q) and _dense2(v) and _dense2(ints) and _dense2(reals) and _dense2(F)
-            and _dense2(units) and _dense1(opts) and _dense1(helper_opts)
-            and _dense1(row_limit) and _dense1(frame_node) and _dense1(out_dq)
-            and _dense1(out_tw) and _dense1(out_f) and _dense1(out_ft) and _dense1(layout)
-            and _dense1(flags) and _dense1(sync)):
-        nh = 0  # the helpers view published memory as dense arrays: run alone instead
+    sync = _i1(block, B_SYNC)
+    sync[0] = 0
+    sync[1] = 0
+    sync[2] = 0
+    nh = min(slots.shape[0], block[B_TABLE + 1])
+    if not (block[B_DENSE] == 1 and _dense2(q) and _dense2(v)):
+        nh = 0
+    table = _i2(block, B_TABLE)
     for h in range(nh):
         slot = array_at(slots[h], SLOT_SIZE, np.int64)
-        _publish(slot, q, v, helper_opts, ints, reals, row_limit, frame_node, F, units,
-                 out_dq, out_tw, out_f, out_ft, layout, flags, sync, helper_scratch[h, 0],
-                 helper_scratch[h, 1])
+        _publish(slot, block, q, v, table[h, 0], table[h, 1])
         _atomic_add(slot, SLOT_POSTED, 1)  # the doorbell (publishes the job)
-    fk_blocks(q, v, opts, ints, reals, row_limit, frame_node, F, units, out_dq, out_tw, out_f,
-              out_ft, layout, flags, sync, scratch)
+    _run(q, v, scratch, block, 0, B_OPTS)
     joined = 0
     for h in range(nh):
         slot = array_at(slots[h], SLOT_SIZE, np.int64)
@@ -1253,6 +1300,16 @@ def fk_shared(slots, helper_scratch, q, v, opts, helper_opts, ints, reals, row_l
         while _atomic_add(slot, SLOT_FINISHED, 0) < s:
             cpu_relax()
     return joined
+
+
+@njit(_nrt=False, cache=True, nogil=True)
+def fk_part(block, q, v, scratch, wait):
+    """One thread's part of the call ``block`` when it is shared through Python jobs (the
+    slots were taken by another call): blocks from the shared counter until none is left,
+    then with ``wait`` (the caller) until every block is done. The counters are not
+    cleared here: the block must be a fresh one (zeroed counters) that no later call
+    reuses, since a Python job may start after the call is over."""
+    _run(q, v, scratch, block, 0, B_OPTS if wait else B_HELPER_OPTS)
 
 
 @njit(_nrt=False, cache=True, nogil=True)

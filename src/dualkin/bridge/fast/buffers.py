@@ -63,18 +63,14 @@ def set_pool_bytes(max_bytes: int) -> None:
 
 
 class Outputs(tuple):
-    """The tuple :func:`empty_outputs` returns: four arrays (or None), with
-
-    * ``flats``: a 1-d view of each array's buffer from its first element (what the
-      kernel indexes by the array's strides), or None for a tuple made otherwise;
-    * ``prepared``: what the kernel derived for a call (views, layout, whether to stream),
-      kept so that a loop that reuses the arrays (the chunked driver) derives it once.
+    """The tuple :func:`empty_outputs` returns: four arrays (or None), with ``flats``, a
+    1-d view of each array's buffer from its first element (what the kernel indexes by the
+    array's strides), or None for a tuple made otherwise.
     """
 
     def __new__(cls, arrays, flats=None):
         obj = super().__new__(cls, arrays)
         obj.flats = flats
-        obj.prepared = {}
         return obj
 
     def trimmed(self, m: int) -> Outputs:
