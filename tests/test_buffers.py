@@ -53,7 +53,7 @@ def test_held_arrays_and_views_are_never_handed_out():
     del view, b, c
     gc.collect()
     d = pool.empty(SHAPE)
-    assert len(pool._items) == 3  # a's, b's and c's buffers, one of them reused
+    assert len(pool.tracked()) == 3  # a's, b's and c's buffers, one of them reused
     del d
 
 
@@ -69,16 +69,16 @@ def test_the_kept_array_held_elsewhere_is_not_reused():
 def test_other_shapes_and_locked_arrays_get_new_arrays():
     pool = _pool()
     a = pool.empty(SHAPE)
-    nbytes = pool._items[0].nbytes
+    nbytes = pool.tracked()[0].nbytes
     a.flags.writeable = False
     a_id = id(a)
     del a
     b = pool.empty(SHAPE)  # same buffer, but the kept array was locked by its user
-    assert len(pool._items) == 1 and b.flags.writeable and id(b) != a_id
+    assert len(pool.tracked()) == 1 and b.flags.writeable and id(b) != a_id
     del b
     other = (SHAPE[0], SHAPE[1], SHAPE[2] - 2)  # same padded size (1008), other shape
     c = pool.empty(other)
-    assert c.shape == other and len(pool._items) == 1 and pool._items[0].nbytes == nbytes
+    assert c.shape == other and len(pool.tracked()) == 1 and pool.tracked()[0].nbytes == nbytes
 
 
 def test_budget_drops_idle_buffers_and_their_arrays():
@@ -86,7 +86,8 @@ def test_budget_drops_idle_buffers_and_their_arrays():
     arrays = [pool.empty(SHAPE) for _ in range(3)]
     del arrays
     pool.set_max_bytes(0)
-    assert pool._items == [] and pool._arrays == {} and pool._addresses == {}
+    assert pool.tracked() == [] and pool._arrays == {} and pool._addresses == {}
+    assert pool._by_size == {}
     assert pool.empty(SHAPE).shape == SHAPE  # unpooled from now on
 
 
@@ -108,3 +109,33 @@ def test_flat_views_index_the_array_by_its_strides(pooled):
         del b, g
         c = pool.empty(SHAPE)  # the flat view is still held: its buffer is not idle
         assert not np.shares_memory(c, held)
+
+
+def test_buffers_of_one_size_are_tracked_up_to_the_cap():
+    """A caller holding many results of one size gets untracked arrays beyond per_size
+    (so that finding an idle buffer looks at a few); dropped, the tracked ones come back."""
+    pool = BufferPool(max_bytes=64 * 2**20, per_size=3)
+    held = [pool.empty((4, 8, 5)) for _ in range(5)]
+    assert len(pool.tracked()) == 3
+    assert len({id(a) for a in held}) == 5
+    assert not any(np.shares_memory(a, b) for k, a in enumerate(held) for b in held[k + 1:])
+    tracked = {address(h) for h in held[:3]}
+    del held
+    again = [pool.empty((4, 8, 5)) for _ in range(3)]
+    assert {address(a) for a in again} == tracked
+    small = pool.empty((1, 8, 1))  # small sizes are pooled too (min_bytes = 0)
+    small_id = id(small)
+    del small
+    assert id(pool.empty((1, 8, 1))) == small_id
+
+
+def test_the_least_recently_used_idle_buffers_go_first():
+    pool = BufferPool(max_bytes=64 * 2**20)
+    a, b, c = (pool.empty((100, 8, 8 * k)) for k in (1, 2, 3))
+    ids = [id(x) for x in pool.tracked()]
+    del a, b
+    d = pool.empty((100, 8, 8))  # a's buffer again: now the most recently used
+    assert [id(x) for x in pool.tracked()] == [ids[1], ids[2], ids[0]]
+    pool.set_max_bytes(pool.tracked()[2].nbytes + pool.tracked()[1].nbytes)
+    assert [id(x) for x in pool.tracked()] == [ids[2], ids[0]]  # b's (idle, oldest) went
+    del c, d

@@ -128,10 +128,10 @@ def test_pooled_results_are_never_overwritten_while_alive(poses):
         v2 = cayley_inverse_fast(other, 3)
         assert np.array_equal(v1.real, keep[0]) and np.array_equal(v1.dual, keep[1])
     assert _rel(v2, cayley_inverse(other, 3, 0)) <= CAYLEY_FAST_REFERENCE
-    held = len(fast._POOL._items)
+    held = len(fast._POOL.tracked())
     del v2
     v3 = cayley_inverse_fast(other, 3)  # dropped results' buffers come back: none new
-    assert len(fast._POOL._items) == held
+    assert len(fast._POOL.tracked()) == held
     assert _rel(v3, cayley_inverse(other, 3, 0)) <= CAYLEY_FAST_REFERENCE
     fast.set_pool_bytes(0)
     try:

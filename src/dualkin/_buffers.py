@@ -88,48 +88,77 @@ def _sized(shape, pad_last: bool) -> tuple:
     return out
 
 
+#: references to an idle buffer while :meth:`BufferPool._idle` looks at it: the pool's
+#: ``_items`` and ``_by_size``, the caller's local name, ``_idle``'s parameter and
+#: ``sys.getrefcount``'s argument
+_IDLE_REFS = 5
+
+
 class BufferPool:
     """Buffers of dropped results, handed out again once nothing refers to them.
 
-    ``min_bytes``: smaller arrays are not pooled (malloc serves them from its heap without
-    a system call). ``max_bytes``: the most the pool keeps (0 disables it). Thread-safe.
+    ``min_bytes``: smaller arrays are not pooled. ``max_bytes``: the most the pool keeps
+    (0 disables it). ``per_size``: the most buffers of one size it keeps track of, so that
+    finding an idle one looks at a few (a caller that holds many results of one size gets
+    untracked arrays beyond those). Thread-safe.
     """
 
-    def __init__(self, max_bytes: int = 512 * 2**20, min_bytes: int = 2**20):
+    def __init__(self, max_bytes: int = 512 * 2**20, min_bytes: int = 0, per_size: int = 8):
         self.max_bytes = int(max_bytes)
         self.min_bytes = int(min_bytes)
-        self._items: list = []  # uint8 owners, most recently used last
+        self.per_size = int(per_size)
+        self._items: dict = {}  # id(owner) -> uint8 owner, least recently used first
+        self._by_size: dict = {}  # nbytes -> [owners of that size], most recently used last
         self._addresses: dict = {}  # id(owner) -> its data pointer, for the owners in _items
         self._arrays: dict = {}  # id(owner) -> (shape, pad_last, the array last made in it)
         self._lock = threading.Lock()
 
-    def _idle(self, k: int) -> bool:
-        """Whether the k-th buffer is referred to by nothing but the pool (and its array)."""
-        made = self._arrays.get(id(self._items[k]))
-        if made is None:  # 2 = the pool's list and getrefcount's own argument
-            return sys.getrefcount(self._items[k]) <= 2
+    def _idle(self, owner) -> bool:
+        """Whether the buffer ``owner`` is referred to by nothing but the pool (and its
+        kept array). Called with ``owner`` a local name of the caller (one reference)."""
+        made = self._arrays.get(id(owner))
+        if made is None:
+            return sys.getrefcount(owner) <= _IDLE_REFS
         # + the bases of the kept array and its flat view; each of those: the tuple and
         # the argument
-        return (sys.getrefcount(self._items[k]) <= 4 and sys.getrefcount(made[2]) <= 2
+        return (sys.getrefcount(owner) <= _IDLE_REFS + 2 and sys.getrefcount(made[2]) <= 2
                 and sys.getrefcount(made[3]) <= 2)
 
     def _forget(self, owner) -> None:
-        self._addresses.pop(id(owner), None)
-        self._arrays.pop(id(owner), None)
+        key = id(owner)
+        self._items.pop(key, None)
+        same = self._by_size.get(owner.nbytes)
+        if same is not None:
+            for k in range(len(same)):
+                if same[k] is owner:
+                    del same[k]
+                    break
+            if not same:
+                del self._by_size[owner.nbytes]
+        self._addresses.pop(key, None)
+        self._arrays.pop(key, None)
 
     def _pooled(self, nbytes: int) -> bool:
         return 0 < self.max_bytes and self.min_bytes <= nbytes <= self.max_bytes
 
     def _take(self, nbytes: int) -> np.ndarray:
         """An idle tracked buffer of ``nbytes`` or a new one (tracked if it fits); locked."""
-        items = self._items
-        for k in range(len(items) - 1, -1, -1):  # most recently used first
-            if items[k].nbytes == nbytes and self._idle(k):
-                if k != len(items) - 1:
-                    items.append(items.pop(k))
-                return items[-1]
+        same = self._by_size.get(nbytes)
+        if same is None:
+            same = self._by_size[nbytes] = []
+        for k in range(len(same) - 1, -1, -1):  # most recently used first
+            owner = same[k]
+            if self._idle(owner):
+                if k != len(same) - 1:
+                    same.append(same.pop(k))
+                key = id(owner)
+                self._items[key] = self._items.pop(key)  # (now the most recently used)
+                return owner
         new = np.empty(nbytes, dtype=np.uint8)
-        items.append(new)
+        if len(same) >= self.per_size:  # (all in use: not tracked)
+            return new
+        same.append(new)
+        self._items[id(new)] = new
         self._addresses[id(new)] = address(new)
         self._trim(keep=new)
         return new
@@ -159,28 +188,33 @@ class BufferPool:
                     or not made[2].flags.writeable):  # (a user may have locked it)
                 address_ = self._addresses.get(key)
                 made = (shape, pad_last) + _view(owner, shape, pad_last, address_)
-                if address_ is not None:  # (still tracked: not beyond the budget)
+                if address_ is not None:  # (still tracked: not beyond the budget or cap)
                     self._arrays[key] = made
             return (made[2], made[3]) if flat else made[2]
 
     def idle_bytes(self) -> int:
         """Bytes held by the pool that no array uses."""
         with self._lock:
-            return sum(self._items[k].nbytes for k in range(len(self._items)) if self._idle(k))
+            return sum(o.nbytes for o in self._items.values() if self._idle(o))
+
+    def tracked(self) -> list:
+        """The buffers the pool keeps track of, least recently used first (for tests)."""
+        with self._lock:
+            return list(self._items.values())
 
     def _trim(self, keep=None) -> None:
         """Drop idle buffers, least recently used first, until the budget holds."""
-        total = sum(o.nbytes for o in self._items)
-        k = 0
-        while total > self.max_bytes and k < len(self._items):
-            if self._items[k] is not keep and self._idle(k):
-                total -= self._items[k].nbytes
-                self._forget(self._items[k])
-                del self._items[k]
-            else:
-                k += 1
+        total = sum(o.nbytes for o in self._items.values())
+        if total <= self.max_bytes:
+            return
+        for key in list(self._items):
+            if total <= self.max_bytes:
+                break
+            owner = self._items[key]
+            if owner is not keep and self._idle(owner):
+                total -= owner.nbytes
+                self._forget(owner)
         if total > self.max_bytes and keep is not None:  # all in use: stop tracking the new one
-            self._items = [o for o in self._items if o is not keep]
             self._forget(keep)
 
     def set_max_bytes(self, max_bytes) -> None:

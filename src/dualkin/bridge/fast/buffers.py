@@ -36,9 +36,11 @@ __all__ = [
     "streamable",
 ]
 
-#: the pool of FK result buffers (arrays below 64 kB are not pooled: malloc keeps those on
-#: its heap; larger ones it maps anew, and the OS faults and zeroes every page)
-POOL = BufferPool(max_bytes=512 * 2**20, min_bytes=2**16)
+#: the pool of FK result buffers. Large ones: malloc maps each anew, and the OS faults and
+#: zeroes every page. Small ones too: making an aligned array in a new buffer cost 8 µs
+#: (ur5, N = 8), handing out the pooled one again 1–2 µs, and the kernel's call record for
+#: those same arrays is then reused (:func:`dualkin.bridge.fast.run_kernel`)
+POOL = BufferPool(max_bytes=512 * 2**20, min_bytes=0)
 
 
 def streamable(arr) -> bool:
