@@ -192,16 +192,14 @@ def _give_back(dm, key: tuple, bufs) -> None:
         free.append(bufs)
 
 
-def _chunk_fk(dm, qc, vc, backend, frames, view, with_result, non_unit):
+def _chunk_fk(fast, dm, qc, vc, backend, frames, view, with_result, non_unit):
     """One chunk's FK: ``(node_dq, node_tw, frame_dq, frame_tw, result or None)``.
 
     The chunked driver asks for ``non_unit="raise"`` first when the caller's policy is
     "warn": a chunk with a non-unit block is then computed again with "warn" and its
     warnings are given again with the chunk's range in front; the common case costs
-    nothing extra.
+    nothing extra. ``fast``: the module :mod:`dualkin.bridge.fast` (imported by the caller).
     """
-    from . import fast
-
     if backend == "numba":
         if not with_result:  # the arrays only (a result object cost 2–5 µs a chunk)
             return fast.kernel_arrays(dm, qc, vc, frames=frames, non_unit=non_unit,
@@ -316,7 +314,7 @@ def forward_kinematics_chunked(
             try:
                 try:  # (non-unit blocks are reported here, with the chunk: see _chunk_fk)
                     node_dq, node_tw, frame_dq, frame_tw, result = _chunk_fk(
-                        dm, qc, vc, resolved, want_frames, view, reduce is not None,
+                        fast, dm, qc, vc, resolved, want_frames, view, reduce is not None,
                         "raise" if non_unit == "warn" else non_unit)
                 except NonUnitConfigurationError:
                     if non_unit != "warn":
@@ -325,7 +323,7 @@ def forward_kinematics_chunked(
                     with warnings.catch_warnings(record=True) as caught:
                         warnings.simplefilter("always", NonUnitConfigurationWarning)
                         node_dq, node_tw, frame_dq, frame_tw, result = _chunk_fk(
-                            dm, qc, vc, resolved, want_frames, view, reduce is not None,
+                            fast, dm, qc, vc, resolved, want_frames, view, reduce is not None,
                             "warn")
                     for w in caught:
                         if issubclass(w.category, NonUnitConfigurationWarning):
