@@ -192,6 +192,11 @@ def _give_back(dm, key: tuple, bufs) -> None:
         free.append(bufs)
 
 
+def _bad_chunk(name: str, a: int, b: int, x) -> None:
+    raise ValueError(f"{name}({a}, {b}) must give an array of {b - a} rows (m, n{name}),"
+                     f" got shape {x.shape}")
+
+
 def _chunk_fk(fast, dm, qc, vc, backend, frames, view, with_result, non_unit):
     """One chunk's FK: ``(node_dq, node_tw, frame_dq, frame_tw, result or None)``.
 
@@ -298,6 +303,9 @@ def forward_kinematics_chunked(
         c = min(chunk_size, max(N, 1))
         bufs = _take_buffers(dm, c, with_v, want_frames)
     bar, callback = _progress_bar(progress, N)
+    first_policy = "raise" if non_unit == "warn" else non_unit
+    with_result = reduce is not None
+    arrays_only = resolved == "numba" and not with_result  # (the common case, kept short)
     try:
         for a in range(0, N, chunk_size):
             b = min(a + chunk_size, N)
@@ -305,17 +313,22 @@ def forward_kinematics_chunked(
             qc = np.asarray(fetch_q(a, b))
             vc = None if fetch_v is None else np.asarray(fetch_v(a, b))
             t0 = time.perf_counter()
-            for name, x in (("q", qc), ("v", vc)):
-                if x is not None and (x.ndim != 2 or x.shape[0] != m):
-                    raise ValueError(f"{name}({a}, {b}) must give an array of {m} rows (m, n{name}),"
-                                     f" got shape {x.shape}")
+            if qc.ndim != 2 or qc.shape[0] != m:
+                _bad_chunk("q", a, b, qc)
+            if vc is not None and (vc.ndim != 2 or vc.shape[0] != m):
+                _bad_chunk("v", a, b, vc)
             if resolved == "numba" and (view is None or m != view[0].shape[-1]):
                 view = bufs if m == c else bufs.trimmed(m)  # (a shorter last chunk)
             try:
                 try:  # (non-unit blocks are reported here, with the chunk: see _chunk_fk)
-                    node_dq, node_tw, frame_dq, frame_tw, result = _chunk_fk(
-                        fast, dm, qc, vc, resolved, want_frames, view, reduce is not None,
-                        "raise" if non_unit == "warn" else non_unit)
+                    if arrays_only:
+                        node_dq, node_tw, frame_dq, frame_tw = fast.kernel_arrays(
+                            dm, qc, vc, frames=want_frames, non_unit=first_policy, out=view)[4]
+                        result = None
+                    else:
+                        node_dq, node_tw, frame_dq, frame_tw, result = _chunk_fk(
+                            fast, dm, qc, vc, resolved, want_frames, view, with_result,
+                            first_policy)
                 except NonUnitConfigurationError:
                     if non_unit != "warn":
                         raise
@@ -323,8 +336,7 @@ def forward_kinematics_chunked(
                     with warnings.catch_warnings(record=True) as caught:
                         warnings.simplefilter("always", NonUnitConfigurationWarning)
                         node_dq, node_tw, frame_dq, frame_tw, result = _chunk_fk(
-                            fast, dm, qc, vc, resolved, want_frames, view, reduce is not None,
-                            "warn")
+                            fast, dm, qc, vc, resolved, want_frames, view, with_result, "warn")
                     for w in caught:
                         if issubclass(w.category, NonUnitConfigurationWarning):
                             warnings.warn(f"in the chunk of configurations {a}…{b - 1}"
