@@ -115,7 +115,7 @@ def test_bad_inputs(panda):
     V = random_velocities(model, 10, rng=1)
     with pytest.raises(ValueError, match=r"q\(4, 8\) must give an array of 4 rows.*\(3, 9\)"):
         forward_kinematics_chunked(dm, lambda a, b: Q[a:b - (a > 0)], n=10, chunk_size=4)
-    with pytest.raises(ValueError, match=r"v\(0, 4\) must give an array of 4 rows.*\(4,\)"):
+    with pytest.raises(ValueError, match=r"v\(0, 4\) must give an array of 4 rows.*\(9,\)"):
         forward_kinematics_chunked(dm, Q, lambda a, b: V[a], chunk_size=4)
 
 
