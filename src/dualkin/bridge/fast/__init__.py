@@ -31,7 +31,8 @@ The kernel and the reference agree to ≤ 1e-14 (scale-relative) on every robot 
 Lower levels, for loops that call the kernel many times: :func:`kernel_arrays` (checked
 inputs, the output arrays, no result object; the chunked driver's per-chunk call),
 :func:`run_kernel` (already checked ``(n, nq)`` rows) and :func:`empty_outputs` (output
-arrays to reuse: a call checks their layout once, then only their writeable flag).
+arrays to reuse: a call checks their layout once per kind of call, then only that they
+are the same arrays, still writeable and of the same shape; see :class:`_Call`).
 """
 
 from __future__ import annotations

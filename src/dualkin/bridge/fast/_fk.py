@@ -66,7 +66,7 @@ from ..._parallel import (
 # block (≈ 0.9 ns per node and configuration at blocks of 512), and the counts of the
 # model and output arrays are shared by both threads' cache lines. Without NRT the
 # kernel's fixed cost at 8 configurations fell from 7.0 to 3.5 µs (ur5), a 50-joint
-# chain from 30.8 to 13.9 µs, and numba's unboxing of the 20 arguments of a call no
+# chain from 30.8 to 13.9 µs, and numba's unboxing of a call's array arguments no
 # longer allocates a MemInfo for each (dispatch 2.1 → 1.1 µs for 17 arrays). The price:
 # these functions allocate no arrays and return none (the caller's arrays, views of
 # them and :func:`dualkin._jit.array_at` views of published memory only), which is how
