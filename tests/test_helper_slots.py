@@ -262,3 +262,34 @@ def test_spin_rounds_from_the_environment(value, expected):
     else:
         assert out.returncode == 0, out.stderr
         assert out.stdout.strip() == expected
+
+
+def test_array_at_views_published_memory_without_an_owner():
+    """dualkin._jit.array_at: a C-contiguous view of memory known by its address, usable
+    in a function compiled without NRT (what the helpers read their jobs with)."""
+    from numba import njit
+
+    from dualkin._jit import array_at
+
+    @njit(_nrt=False)
+    def touch(a, b, c):
+        x = array_at(a.ctypes.data, (a.shape[0], a.shape[1]), np.float64)
+        y = array_at(b.ctypes.data, b.shape[0], np.int64)
+        z = array_at(c.ctypes.data, c.shape[0], np.int8)
+        total = 0.0
+        for i in range(x.shape[0]):
+            for j in range(x.shape[1]):
+                total += x[i, j] * (i + 1) * (j + 7)
+        x[1, 2] = -1.0
+        y[3] = y[0] + y[1]
+        z[0] = 7
+        return total, x.strides[0], x.strides[1], y.strides[0], z.shape[0]
+
+    a = np.random.default_rng(0).normal(size=(3, 5))
+    b = np.arange(4, dtype=np.int64) + 10
+    c = np.zeros(6, dtype=np.int8)
+    expected = float((a * (np.arange(3)[:, None] + 1) * (np.arange(5) + 7)).sum())
+    total, s0, s1, sy, nz = touch(a, b, c)
+    assert total == pytest.approx(expected, rel=1e-15)
+    assert (s0, s1, sy, nz) == (40, 8, 8, 6)
+    assert a[1, 2] == -1.0 and b[3] == 21 and c[0] == 7
