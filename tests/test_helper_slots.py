@@ -293,3 +293,32 @@ def test_array_at_views_published_memory_without_an_owner():
     assert total == pytest.approx(expected, rel=1e-15)
     assert (s0, s1, sy, nz) == (40, 8, 8, 6)
     assert a[1, 2] == -1.0 and b[3] == 21 and c[0] == 7
+
+
+def test_helpers_serve_their_slots_without_a_warm_up():
+    """A process that never calls warm_up: its first kernel calls register the helpers'
+    compiled wait, so that they take the calls' jobs from their slots (a regression: the
+    slots were posted to helpers that only spun, and every call ran on one thread)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy as np\n"
+        "from dualkin import _parallel\n"
+        "from dualkin.bridge import fast\n"
+        "from dualkin.bridge.model import DualModel\n"
+        "from dualkin.robots import load, random_configurations\n"
+        "robot = load('panda', geometry=False)\n"
+        "dm = DualModel(robot.model, 'panda')\n"
+        "q = dm.check_configuration(random_configurations(robot.model, 20000, rng=0))\n"
+        "for _ in range(20):\n"
+        "    fast.run_kernel(dm, q, threads=2)\n"
+        "slot = _parallel._helpers[0][1]\n"
+        "print(int(slot[_parallel.SLOT_POSTED]), int(slot[_parallel.SLOT_FINISHED]))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    posted, finished = map(int, out.stdout.split())
+    assert posted == 20
+    assert finished >= 10  # most jobs taken (a helper the OS keeps off its core misses some)

@@ -259,7 +259,8 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
     so that a loop over chunks, or over fresh results that it drops (the result pool then
     hands out the same arrays), pays for it once.
     """
-    fk = _FK if _FK is not None else _kernel_module()
+    # (the module with the helpers' wait registered: without it they never serve a slot)
+    fk = _SHARED if _SHARED is not None else _shared_module()
     n = q2.shape[0]
     if threads is None:
         nthreads = _threads.threads()
