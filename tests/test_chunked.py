@@ -52,6 +52,22 @@ def test_chunks_reproduce_one_batch(panda, backend, chunk):
         assert np.max(np.abs(got - ref)) <= KERNEL_REFERENCE * max(1.0, np.abs(ref).max())
 
 
+@pytest.mark.parametrize("joints,frames", [([4, 1, 6], [7, 2]), ([2, 3, 4], [5, 6]),
+                                           ([5], [0]), ([3, 3], [1, 1])])
+def test_kept_joints_and_frames_in_any_order(panda, joints, frames):
+    """Kept joints and frames come out in the order asked for: consecutive ones are copied
+    from a view, others (unordered, repeated) by index; both give the batch result."""
+    model, dm = panda
+    Q = random_configurations(model, 300, rng=4)
+    V = random_velocities(model, 300, rng=5)
+    J, T, F, FT = _ref_arrays(dm, Q, V)
+    res = forward_kinematics_chunked(dm, Q, V, joints=joints, frames=frames, chunk_size=128)
+    for got, ref in ((res.joint_placements, J[:, joints]), (res.joint_twists, T[:, joints]),
+                     (res.frame_placements, F[:, frames]), (res.frame_twists, FT[:, frames])):
+        assert got.shape == ref.shape
+        assert np.max(np.abs(got - ref)) <= KERNEL_REFERENCE * max(1.0, np.abs(ref).max())
+
+
 def test_sampler_memmap_output_reduce_and_progress(panda, tmp_path):
     model, dm = panda
     n = 3000

@@ -192,6 +192,15 @@ def _give_back(dm, key: tuple, bufs) -> None:
         free.append(bufs)
 
 
+def _as_slice(indices: np.ndarray):
+    """``indices`` as a slice when they are consecutive and increasing (the kept rows are
+    then copied from a view, without the temporary copy fancy indexing makes), else as
+    they are."""
+    if indices.size and np.array_equal(indices, np.arange(indices[0], indices[0] + indices.size)):
+        return slice(int(indices[0]), int(indices[0]) + indices.size)
+    return indices
+
+
 def _bad_chunk(name: str, a: int, b: int, x) -> None:
     raise ValueError(f"{name}({a}, {b}) must give an array of {b - a} rows (m, n{name}),"
                      f" got shape {x.shape}")
@@ -296,7 +305,8 @@ def forward_kinematics_chunked(
     res.joint_twists = alloc("joint_twists", jsel.size, 6, with_v)
     res.frame_placements = alloc("frame_placements", fsel.size, 8, True)
     res.frame_twists = alloc("frame_twists", fsel.size, 6, with_v)
-    jnodes = dm.joint_node[jsel]
+    jnodes = _as_slice(dm.joint_node[jsel])
+    fnodes = _as_slice(fsel)
 
     bufs = view = None
     if resolved == "numba":
@@ -354,9 +364,9 @@ def forward_kinematics_chunked(
             if res.joint_twists is not None:
                 res.joint_twists[a:b] = np.moveaxis(node_tw[jnodes], -1, 0)
             if res.frame_placements is not None:
-                res.frame_placements[a:b] = np.moveaxis(frame_dq[fsel], -1, 0)
+                res.frame_placements[a:b] = np.moveaxis(frame_dq[fnodes], -1, 0)
             if res.frame_twists is not None:
-                res.frame_twists[a:b] = np.moveaxis(frame_tw[fsel], -1, 0)
+                res.frame_twists[a:b] = np.moveaxis(frame_tw[fnodes], -1, 0)
             if reduce is not None:
                 res.reduced.append(reduce(result, a, b))
             res.chunks += 1
