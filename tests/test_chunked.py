@@ -61,7 +61,10 @@ def test_kept_joints_and_frames_in_any_order(panda, joints, frames):
     Q = random_configurations(model, 300, rng=4)
     V = random_velocities(model, 300, rng=5)
     J, T, F, FT = _ref_arrays(dm, Q, V)
-    res = forward_kinematics_chunked(dm, Q, V, joints=joints, frames=frames, chunk_size=128)
+    strided = np.full((300, len(joints), 16), np.nan)[:, :, ::2]  # an out array of any layout
+    res = forward_kinematics_chunked(dm, Q, V, joints=joints, frames=frames, chunk_size=128,
+                                     out={"joint_placements": strided})
+    assert res.joint_placements is strided
     for got, ref in ((res.joint_placements, J[:, joints]), (res.joint_twists, T[:, joints]),
                      (res.frame_placements, F[:, frames]), (res.frame_twists, FT[:, frames])):
         assert got.shape == ref.shape
