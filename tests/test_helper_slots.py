@@ -135,13 +135,13 @@ def test_a_kept_call_block_is_reused_with_its_counters_cleared(panda):
         out[1].fill(np.nan)
         slots = _parallel.acquire_slots(1)
         try:
-            fk.fk_call(block, Q, V, scratch, slots)
+            fk.fk_call(block, Q, V, scratch, slots, False)
         finally:
             _parallel.release_slots()
         assert sync[1] == len(flags) and sync[2] == 0
         assert _same(out, one)
     out[0].fill(np.nan)
-    fk.fk_call(block, Q, V, scratch, np.zeros(0, dtype=np.int64))  # no helper at all
+    fk.fk_call(block, Q, V, scratch, np.zeros(0, dtype=np.int64), False)  # no helper at all
     assert sync[0] >= len(flags) and sync[1] == len(flags)
     assert _same(out, one)
 
@@ -218,7 +218,7 @@ def test_strided_arguments_are_never_published(panda):
     scratch = fk.new_scratch(dm.nq, dm.nv, dm.n_nodes, dm.nframes)
     slots = _parallel.acquire_slots(1)
     try:
-        joined = fk.fk_call(block, strided, fast._EMPTY2, scratch, slots)
+        joined = fk.fk_call(block, strided, fast._EMPTY2, scratch, slots, False)
     finally:
         _parallel.release_slots()
     assert joined == 0 and sync[1] == len(flags)

@@ -297,13 +297,14 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
         mine = fk.new_scratch(*store["sizes"])
     try:
         if slots is not None:  # helpers get the job in their slots (no GIL, _fk.fk_call)
-            fk.fk_call(call.block, q2, vx, mine, slots)
+            fk.fk_call(call.block, q2, vx, mine, slots, False)
             done = call
         else:  # another thread's call holds the slots: share through Python jobs, with a
             # block of its own (a late job must not meet a later call's counters)
             done = _new_call(fk, dm, store, out, wanted, n, with_v, frames, nthreads, True)
-            jobs = [(done.block, q2, vx, w, False) for w in store["helpers"][: done.nthreads - 1]]
-            _threads.run_shared(fk.fk_part, jobs, (done.block, q2, vx, mine, True),
+            jobs = [(done.block, q2, vx, w, _NO_SLOTS, True)
+                    for w in store["helpers"][: done.nthreads - 1]]
+            _threads.run_shared(fk.fk_call, jobs, (done.block, q2, vx, mine, _NO_SLOTS, True),
                                 done.nthreads)
     finally:
         if slots is not None and slots is not _NO_SLOTS:
@@ -722,8 +723,7 @@ def _warm_fk(fk) -> None:
                   np.empty(1, dtype=np.int8), np.zeros(3, dtype=np.int64))
     q, v, scratch = np.zeros((1, nq)), np.zeros((1, nv)), fk.new_scratch(nq, nv, nn, nf)
     # the call with no helper (what the helpers run is compiled with serve)
-    _shared_module().fk_call(block, q, v, scratch, _NO_SLOTS)
-    fk.fk_part(block, q, v, scratch, True)  # (its counters say every block is done)
+    _shared_module().fk_call(block, q, v, scratch, _NO_SLOTS, False)
 
 
 def compare_with_reference(dm, q, v=None, *, frames: bool = True) -> dict:

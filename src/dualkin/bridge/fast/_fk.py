@@ -1233,7 +1233,7 @@ def fill_block(block, helper_scratch, opts, helper_opts, ints, reals, row_limit,
     block[B_DENSE] = 1 if dense else 0
 
 
-@njit(_nrt=False, cache=True, nogil=True)
+@njit(_nrt=False, cache=True, nogil=True, inline="always")
 def _run(q, v, scratch, w, k, opts_at):
     """fk_blocks with q, v, scratch and the other arguments from the words ``w`` (a call
     block at k = 0, or a slot's copy of its words from B_HELPER_OPTS at k = J_BLOCK −
@@ -1258,7 +1258,7 @@ def _publish(slot, block, q, v, scratch_address, scratch_size):
         slot[J_BLOCK + k - B_HELPER_OPTS] = block[k]
 
 
-@njit(_nrt=False, cache=True, nogil=True)
+@njit(_nrt=False, cache=True, nogil=True, inline="always")
 def _run_posted(slot):
     """Run the job published in ``slot`` (layout ``J_*``, :func:`_publish`)."""
     k = J_BLOCK - B_HELPER_OPTS
@@ -1266,21 +1266,28 @@ def _run_posted(slot):
 
 
 @njit(_nrt=False, cache=True, nogil=True)
-def fk_call(block, q, v, scratch, slots):
+def fk_call(block, q, v, scratch, slots, fresh):
     """:func:`fk_blocks` of the call ``block`` on this thread and the helpers of ``slots``.
 
-    ``block``: a call block (:func:`fill_block`); its counters are cleared here, its
-    flags written (read ``sync[2]``, flagged blocks, after the call). ``q``, ``v``,
-    ``scratch``: this call's inputs and this thread's work array. ``slots``: int64
-    addresses of the helpers' job slots (as many as the block's scratch table has rows at
-    most; none: this thread alone). If an argument is not contiguous the call runs here
-    alone (the helpers view published memory as dense arrays). Returns the number of
-    helpers that took part in the call.
+    ``block``: a call block (:func:`fill_block`); its flags are written (read
+    ``sync[2]``, flagged blocks, after the call). ``q``, ``v``, ``scratch``: this call's
+    inputs and this thread's work array. ``slots``: int64 addresses of the helpers' job
+    slots (as many as the block's scratch table has rows at most; none: this thread
+    alone). If an argument is not contiguous the call runs here alone (the helpers view
+    published memory as dense arrays). Returns the number of helpers that took part.
+
+    ``fresh`` False: the block's counters are cleared first, so that a kept block serves
+    call after call. True: they are left as they are, for a call shared through Python
+    jobs (the slots were taken by another call), where every thread runs this function
+    with no slots on a fresh block (zeroed counters, never reused: a Python job may
+    start after the call is over, and must find its blocks all done) and may start
+    before the caller does.
     """
     sync = _i1(block, B_SYNC)
-    sync[0] = 0
-    sync[1] = 0
-    sync[2] = 0
+    if not fresh:
+        sync[0] = 0
+        sync[1] = 0
+        sync[2] = 0
     nh = min(slots.shape[0], block[B_TABLE + 1])
     if not (block[B_DENSE] == 1 and _dense2(q) and _dense2(v)):
         nh = 0
@@ -1300,16 +1307,6 @@ def fk_call(block, q, v, scratch, slots):
         while _atomic_add(slot, SLOT_FINISHED, 0) < s:
             cpu_relax()
     return joined
-
-
-@njit(_nrt=False, cache=True, nogil=True)
-def fk_part(block, q, v, scratch, wait):
-    """One thread's part of the call ``block`` when it is shared through Python jobs (the
-    slots were taken by another call): blocks from the shared counter until none is left,
-    then with ``wait`` (the caller) until every block is done. The counters are not
-    cleared here: the block must be a fresh one (zeroed counters) that no later call
-    reuses, since a Python job may start after the call is over."""
-    _run(q, v, scratch, block, 0, B_OPTS if wait else B_HELPER_OPTS)
 
 
 @njit(_nrt=False, cache=True, nogil=True)
