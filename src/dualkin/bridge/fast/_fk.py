@@ -1099,7 +1099,7 @@ ANGLE_LIMIT = SINCOS_LIMIT
 # address and shape of every argument of :func:`fk_blocks` except q, v and the scratch
 # (:func:`fill_block`, layout ``B_*`` below). :mod:`dualkin.bridge.fast` fills one per
 # kind of call and set of output arrays and keeps it, so a call that repeats (the chunked
-# driver's chunks, a loop over batches of one size) passes numba five arguments, not 20:
+# driver's chunks, a loop over batches of one size) passes numba six arguments, not 20:
 # :func:`fk_call` is what the calling thread runs. It clears the block's counters,
 # publishes the job — q, v, the helper's scratch and the block's words — in each
 # helper's job slot (an int64 array, layout in :mod:`dualkin._parallel`), rings the
