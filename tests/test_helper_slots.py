@@ -10,6 +10,7 @@ checks the reference paths in depth). Timings are never asserted.
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -322,3 +323,44 @@ def test_helpers_serve_their_slots_without_a_warm_up():
     posted, finished = map(int, out.stdout.split())
     assert posted == 20
     assert finished >= 10  # most jobs taken (a helper the OS keeps off its core misses some)
+
+
+def test_a_python_job_that_starts_after_its_call_finds_it_done(panda):
+    """The Python-job path (the slots held by another call): the caller does not wait for
+    its helper's job, which may start after the call is over. The job must still find the
+    call's counters alive and every block done (a regression: the job held only the call
+    block, so the counters it addresses were freed with the call, and the late job wrote
+    into whatever array took their memory next)."""
+    import gc
+
+    dm, Q, V = panda
+    one = fast.run_kernel(dm, Q, V, threads=1)
+    _parallel._ensure(1)
+    jobs, slot = _parallel._helpers[0]
+    release = threading.Event()
+    started = threading.Event()
+
+    def hold():  # keeps the helper busy until the call below is over
+        started.set()
+        release.wait(30.0)
+
+    jobs.put((hold, ()))
+    slot[_parallel.SLOT_PYJOBS] += 1
+    assert started.wait(30.0)
+    assert _parallel.acquire_slots(1) is not None  # the slots are taken: Python jobs
+    try:
+        late = fast.run_kernel(dm, Q, V, threads=2)
+    finally:
+        _parallel.release_slots()
+    assert _same(one, late)  # every block done by the caller alone
+    gc.collect()
+    # arrays of the counters' size, which would take their memory if it had been freed
+    junk = [np.zeros(3, dtype=np.int64) for _ in range(200)]
+    release.set()
+    deadline = time.monotonic() + 20.0
+    while (slot[_parallel.SLOT_STATE] != 1 or not jobs.empty()) and time.monotonic() < deadline:
+        time.sleep(0.001)
+    assert slot[_parallel.SLOT_STATE] == 1 and jobs.empty()  # done with the late job: spinning
+    assert all(not j.any() for j in junk)  # the late job wrote nothing anywhere
+    assert _same(one, late)
+    assert _same(one, fast.run_kernel(dm, Q, V, threads=2))

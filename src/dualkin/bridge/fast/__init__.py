@@ -302,10 +302,8 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
         else:  # another thread's call holds the slots: share through Python jobs, with a
             # block of its own (a late job must not meet a later call's counters)
             done = _new_call(fk, dm, store, out, wanted, n, with_v, frames, nthreads, True)
-            jobs = [(done.block, q2, vx, w, _NO_SLOTS, True)
-                    for w in store["helpers"][: done.nthreads - 1]]
-            _threads.run_shared(fk.fk_call, jobs, (done.block, q2, vx, mine, _NO_SLOTS, True),
-                                done.nthreads)
+            jobs = [(fk, done, q2, vx, w) for w in store["helpers"][: done.nthreads - 1]]
+            _threads.run_shared(_python_job, jobs, (fk, done, q2, vx, mine), done.nthreads)
     finally:
         if slots is not None and slots is not _NO_SLOTS:
             _threads.release_slots()
@@ -314,6 +312,16 @@ def run_kernel(dm, q2, v2=None, *, frames=False, out=None, threads=None):
         _recompute_flagged(dm, q2, v2, done.flags, done.step, node_dq, node_tw, frame_dq,
                            frame_tw)
     return node_dq, node_tw, frame_dq, frame_tw
+
+
+def _python_job(fk, call, q2, vx, scratch) -> None:
+    """One thread's part of a call shared through Python jobs (:func:`run_kernel`).
+
+    The job holds ``call`` itself, not only its block: the block addresses the record's
+    counters and flags, and a job that starts after the call is over (the caller does
+    not wait for Python jobs) must still find them alive — and every block done.
+    """
+    fk.fk_call(call.block, q2, vx, scratch, _NO_SLOTS, True)
 
 
 class _Call:
