@@ -37,7 +37,6 @@ __all__ = [
     "SINCOS_LIMIT",
     "STREAM_ALIGN",
     "atan2_nonneg",
-    "address_pointer",
     "array_at",
     "atomic_add",
     "atomic_cas",
@@ -236,26 +235,10 @@ def atomic_cas(typingctx, arr, idx, expected, new):
 
 
 @intrinsic
-def address_pointer(typingctx, addr):
-    """The ``void*`` at integer address ``addr`` (for ``numba.carray(ptr, shape, dtype)``).
-
-    Lets a compiled function view memory another thread published by address (the helper
-    threads' job slots, :mod:`dualkin._parallel`): the caller guarantees that the memory
-    stays alive and has the shape and dtype it is viewed with.
-    """
-    sig = types.voidptr(types.int64)
-
-    def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], cgutils.voidptr_t)
-
-    return sig, codegen
-
-
-@intrinsic
 def array_at(typingctx, addr, shape, dtype):
     """A C-contiguous array of ``dtype`` and ``shape`` (an int or a tuple of ints) at the
-    integer address ``addr``, with no reference count (``numba.carray`` of
-    :func:`address_pointer`, usable in functions compiled without NRT, ``_nrt=False``).
+    integer address ``addr``, with no reference count (what ``numba.carray`` of a
+    pointer gives, but usable in functions compiled without NRT, ``_nrt=False``).
 
     The caller guarantees that the memory stays alive while the array is used and holds
     that many elements of that dtype (the helper threads' job slots and the arguments
