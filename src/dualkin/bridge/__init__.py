@@ -20,9 +20,10 @@ from .conversions import (
     se3_from_dual_tensor,
     xyzquat_from_dual_quaternion,
 )
-from .fk import KinematicsResult, Placements, Twists, forward_kinematics
-from .jacobians import cayley_jacobian, frame_jacobian, joint_jacobian, joint_jacobians
+from .data import DualData
+from .engine import forward_kinematics
 from .model import DualModel, JointKind, NonUnitConfigurationError, NonUnitConfigurationWarning
+from .result import KinematicsResult, Placements, Twists, array_from_dual, dual_from_array
 from .twists import (
     body_twist_from_motion,
     motion_from_body_twist,
@@ -51,6 +52,7 @@ __all__ = [
 # robot kinematics in dual form (issue 5)
 __all__ += [
     "DualModel",
+    "DualData",
     "JointKind",
     "NonUnitConfigurationError",
     "NonUnitConfigurationWarning",
@@ -62,7 +64,29 @@ __all__ += [
     "joint_jacobian",
     "frame_jacobian",
     "cayley_jacobian",
+    "array_from_dual",
+    "dual_from_array",
 ]
+
+
+def joint_jacobians(res: KinematicsResult, extended: bool = False, form: str = "array"):
+    """``res.joint_jacobians(extended, form)`` (``pin.computeJointJacobians``)."""
+    return res.joint_jacobians(extended, form)
+
+
+def joint_jacobian(res: KinematicsResult, joint, reference="local", form: str = "array"):
+    """``res.joint_jacobian(joint, reference, form)`` (``pin.getJointJacobian``)."""
+    return res.joint_jacobian(joint, reference, form)
+
+
+def frame_jacobian(res: KinematicsResult, frame, reference="local", form: str = "array"):
+    """``res.frame_jacobian(frame, reference, form)`` (``pin.getFrameJacobian``)."""
+    return res.frame_jacobian(frame, reference, form)
+
+
+def cayley_jacobian(res: KinematicsResult, frame, n: int, branch="auto", form: str = "dual"):
+    """``res.cayley_jacobian(frame, n, branch, form)``: (coords, ∂v/∂q) through dcay_n⁻¹."""
+    return res.cayley_jacobian(frame, n, branch, form)
 __all__ += ["cayley_from_se3", "se3_from_cayley"]
 __all__ += [
     "spatial_twist_from_motion",

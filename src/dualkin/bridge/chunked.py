@@ -1,7 +1,7 @@
 """Chunked batched FK: any number of configurations in bounded memory, with a progress bar.
 
-:func:`forward_kinematics_chunked` runs the batched dual FK (the compiled kernel of
-:mod:`dualkin.bridge.fast`, or the numpy reference) chunk by chunk over
+:func:`forward_kinematics_chunked` is a thin loop over ``dm.forward_kinematics(q, v,
+data=data)`` with one :class:`~dualkin.bridge.data.DualData` for the chunk, over
 
 * an array of configurations ``(N, nq)`` (a ``np.memmap`` works: it is read chunk by
   chunk), or
@@ -13,16 +13,12 @@ and keeps only what is asked for: the placements (unit dual quaternions
 ``[r_w, r_x, r_y, r_z, s_w, s_x, s_y, s_z]``) and LOCAL twists (ω, v) of chosen joints or
 frames, as ``(N, k, 8)`` / ``(N, k, 6)`` arrays (optionally written into arrays the caller
 gives, e.g. memmaps), and/or whatever a callback ``reduce(result, start, stop)`` returns
-per chunk (``result`` is a :class:`~dualkin.bridge.fk.KinematicsResult` over the chunk whose
-buffers are reused for the next chunk: copy what you keep).
+per chunk (``result`` is a :class:`~dualkin.bridge.result.KinematicsResult` over the chunk
+whose buffers are reused for the next chunk: copy what you keep).
 
-Memory: the kernel's buffers are allocated once and reused; their size is bounded by
-``chunk_bytes`` (default 64 MB, :func:`default_chunk_size`). Those of at most
-:data:`KEEP_CHUNK_BYTES` (8 MB) stay allocated for the next run of that shape, larger
-ones go back to the result pool. Peak memory is that, one chunk
-of q (and v), plus the outputs asked for (``N·k·8·8`` bytes for k placements): 10⁷ panda
-configurations with the end-effector placement kept stay under 1 GB
-(``benchmarks/fk_scaling.py`` measures it).
+Memory: the chunk's DualData is allocated once per run; its size is bounded by
+``chunk_bytes`` (default 64 MB, :func:`default_chunk_size`). Peak memory is that, one chunk
+of q (and v), plus the outputs asked for (``N·k·8·8`` bytes for k placements).
 
 A bad entry of q or v raises the error of the batched call with the chunk's range in
 front, and a non-unit block of q gets its warning (or error) the same way: the indices
@@ -36,12 +32,11 @@ from __future__ import annotations
 
 import time
 import warnings
-import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .model import DualModel, NonUnitConfigurationError, NonUnitConfigurationWarning
+from .model import DualModel, NonUnitConfigurationWarning
 
 __all__ = [
     "ChunkedResult",
@@ -64,8 +59,8 @@ def default_chunk_size(dm: DualModel, with_v: bool = True, frames: bool = False,
                        chunk_bytes: int = DEFAULT_CHUNK_BYTES) -> int:
     """Configurations per chunk so that the reused buffers stay within ``chunk_bytes``.
 
-    A multiple of 4096 between 4096 and 262144 (the kernel's blocks are 64 wide; a chunk
-    of a few thousand keeps the per-call overhead below 1 %).
+    A multiple of 4096 between 4096 and 262144 (a chunk of a few thousand keeps the
+    per-call overhead below 1 %).
     """
     c = chunk_bytes // max(1, _bytes_per_configuration(dm, with_v, frames))
     return int(min(262144, max(4096, (c // 4096) * 4096)))
@@ -153,99 +148,14 @@ def _progress_bar(progress, total: int):
     return bar, None
 
 
-#: the kernel's chunk buffers of at most this many bytes are kept between runs, per model
-#: and chunk shape, with the layout the kernel checked (a run of 10³ configurations of
-#: ur5 then spends 4 µs less in FK and 9 µs less in all); larger ones go back to the
-#: result pool (dualkin.bridge.fast.set_pool_bytes), which keeps them within its budget
-KEEP_CHUNK_BYTES = 8 * 2**20
-
-_KEPT: dict = {}  # id(model) → {(chunk, with_v, frames): [Outputs]}, dropped with the model
-
-
-def _take_buffers(dm, c: int, with_v: bool, frames: bool):
-    """Output buffers for chunks of c configurations: kept ones, else from the pool.
-
-    Taken out of the store for the run, so that two runs at once never share them; from
-    the pool, a buffer beyond glibc's mmap threshold is not mapped and zeroed by the OS on
-    every run (52 MB for a panda chunk).
-    """
-    from . import fast
-
-    free = _KEPT.get(id(dm), {}).get((c, with_v, frames))
-    if free:
-        return free.pop()
-    return fast.empty_outputs(dm, c, velocities=with_v, frames=frames, pool=True)
-
-
-def _give_back(dm, key: tuple, bufs) -> None:
-    """Keep a run's buffers for the next run of that shape (small ones only, see above)."""
-    if sum(a.nbytes for a in bufs if a is not None) > KEEP_CHUNK_BYTES:
-        return
-    per = _KEPT.get(id(dm))
-    if per is None:
-        per = _KEPT[id(dm)] = {}
-        weakref.finalize(dm, _KEPT.pop, id(dm), None)
-    if key not in per and len(per) >= 4:  # (many chunk shapes: a dask array's blocks)
-        per.clear()
-    free = per.setdefault(key, [])
-    if not free:  # (one set per shape: at most 32 MB per model in all)
-        free.append(bufs)
-
-
-def _as_slice(indices: np.ndarray):
-    """``indices`` as a slice when they are consecutive and increasing (the kept rows are
-    then copied from a view, without the temporary copy fancy indexing makes), else as
-    they are."""
-    if indices.size and np.array_equal(indices, np.arange(indices[0], indices[0] + indices.size)):
-        return slice(int(indices[0]), int(indices[0]) + indices.size)
-    return indices
-
-
 def _put_kept(dst: np.ndarray, rows: np.ndarray) -> None:
-    """``dst[t, k, c] = rows[k, c, t]``: kept objects of a chunk, (k, comps, m) → (m, k, comps).
-
-    As a 2-d transposed copy when both sides flatten to (m, k·comps) without copying
-    (≈ 30 % faster than through ``np.moveaxis``: 6.9 vs 10.1 µs for one joint of 10³
-    configurations, in cache).
-    """
-    m, k, comps = dst.shape
-    try:
-        flat_dst = dst.view()
-        flat_dst.shape = (m, k * comps)  # (raises rather than copy)
-        flat_rows = rows.view()
-        flat_rows.shape = (k * comps, m)
-    except AttributeError:
-        dst[...] = np.moveaxis(rows, -1, 0)
-        return
-    np.copyto(flat_dst, flat_rows.T)
+    """``dst[t, k, c] = rows[k, c, t]``: kept objects of a chunk, (k, comps, m) → (m, k, comps)."""
+    dst[...] = np.moveaxis(rows, -1, 0)
 
 
 def _bad_chunk(name: str, a: int, b: int, x) -> None:
     raise ValueError(f"{name}({a}, {b}) must give an array of {b - a} rows (m, n{name}),"
                      f" got shape {x.shape}")
-
-
-def _chunk_fk(fast, dm, qc, vc, backend, frames, view, with_result, non_unit):
-    """One chunk's FK: ``(node_dq, node_tw, frame_dq, frame_tw, result or None)``.
-
-    The chunked driver asks for ``non_unit="raise"`` first when the caller's policy is
-    "warn": a chunk with a non-unit block is then computed again with "warn" and its
-    warnings are given again with the chunk's range in front; the common case costs
-    nothing extra. ``fast``: the module :mod:`dualkin.bridge.fast` (imported by the caller).
-    """
-    if backend == "numba":
-        if not with_result:  # the arrays only (a result object cost 2–5 µs a chunk)
-            return fast.kernel_arrays(dm, qc, vc, frames=frames, non_unit=non_unit,
-                                      out=view)[4] + (None,)
-        result = fast.forward_kinematics(dm, qc, vc, frames=frames, non_unit=non_unit,
-                                         backend="numba", out=view)
-        return (result._node_dq, result._node_twist, result._frame_dq, result._frame_tw,
-                result)
-    result = fast.reference_forward_kinematics(dm, qc, vc, non_unit=non_unit)
-    return (result._node_dq, result._node_twist,
-            result._frame_rows() if frames else None,
-            result._frame_twist_ref_rows("local") if (frames and vc is not None) else None,
-            result)
 
 
 def forward_kinematics_chunked(
@@ -276,21 +186,21 @@ def forward_kinematics_chunked(
             name/index, a list, or None.
         frames: frames to keep likewise (default None).
         reduce: optional ``reduce(result, start, stop)`` called per chunk with the chunk's
-            :class:`~dualkin.bridge.fk.KinematicsResult` (its buffers are reused: copy what
-            you keep); return values are collected in ``ChunkedResult.reduced``.
+            :class:`~dualkin.bridge.result.KinematicsResult` (its buffers are reused: copy
+            what you keep); return values are collected in ``ChunkedResult.reduced``.
         out: optional dict of preallocated outputs (``"joint_placements"``,
             ``"joint_twists"``, ``"frame_placements"``, ``"frame_twists"``) of the shapes
             above, e.g. ``np.memmap`` files for results larger than memory.
-        chunk_size: configurations per chunk (default :func:`default_chunk_size`).
+        chunk_size: configurations per chunk, ≥ 1 (default :func:`default_chunk_size`).
         chunk_bytes: memory budget of the reused buffers when ``chunk_size`` is None.
         progress: True for a tqdm bar, or a callable ``progress(done, total)``.
-        backend: ``"auto"`` | ``"numba"`` | ``"numpy"`` (see :mod:`dualkin.bridge.fast`).
+        backend: ``"auto"`` | ``"numba"`` | ``"numpy"``.
         non_unit: policy for non-unit quaternion / (cos, sin) blocks of q.
 
     Returns:
         :class:`ChunkedResult`.
     """
-    from . import fast
+    from .engine import resolve_backend
 
     t_start = time.perf_counter()
     N, fetch_q = _source(q, n, "q", dm.nq, dm)
@@ -300,13 +210,13 @@ def forward_kinematics_chunked(
     with_v = fetch_v is not None
     jsel = _indices(joints, dm.joint_id, dm.njoints, "joints")
     fsel = _indices(frames, dm.frame_id, dm.nframes, "frames")
-    want_frames = fsel.size > 0
     if chunk_size is None:
-        chunk_size = default_chunk_size(dm, with_v, want_frames, chunk_bytes)
+        chunk_size = default_chunk_size(dm, with_v, fsel.size > 0, chunk_bytes)
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) \
+            or chunk_size < 1:
+        raise ValueError(f"chunk_size must be an int >= 1, got {chunk_size!r}")
     chunk_size = int(chunk_size)
-    if chunk_size < 1:
-        raise ValueError(f"chunk_size must be ≥ 1, got {chunk_size}")
-    resolved = fast.resolve_backend(backend, min(N, chunk_size))
+    resolved = resolve_backend(backend)
     res = ChunkedResult(n=N, joints=jsel, frames=fsel, chunk_size=chunk_size, backend=resolved)
     out = dict(out or {})
 
@@ -324,79 +234,57 @@ def forward_kinematics_chunked(
     res.joint_twists = alloc("joint_twists", jsel.size, 6, with_v)
     res.frame_placements = alloc("frame_placements", fsel.size, 8, True)
     res.frame_twists = alloc("frame_twists", fsel.size, 6, with_v)
-    jnodes = _as_slice(dm.joint_node[jsel])
-    fnodes = _as_slice(fsel)
-
-    bufs = view = None
-    if resolved == "numba":
-        c = min(chunk_size, max(N, 1))
-        bufs = _take_buffers(dm, c, with_v, want_frames)
+    jnodes = dm.joint_node[jsel]
+    data = dm.create_data(max(1, min(chunk_size, N)), velocities=with_v)
     bar, callback = _progress_bar(progress, N)
-    first_policy = "raise" if non_unit == "warn" else non_unit
-    with_result = reduce is not None
-    arrays_only = resolved == "numba" and not with_result  # (the common case, kept short)
     try:
         for a in range(0, N, chunk_size):
             b = min(a + chunk_size, N)
-            m = b - a
             qc = np.asarray(fetch_q(a, b))
             vc = None if fetch_v is None else np.asarray(fetch_v(a, b))
-            t0 = time.perf_counter()
-            if qc.ndim != 2 or qc.shape[0] != m:
+            if qc.ndim != 2 or qc.shape[0] != b - a:
                 _bad_chunk("q", a, b, qc)
-            if vc is not None and (vc.ndim != 2 or vc.shape[0] != m):
+            if vc is not None and (vc.ndim != 2 or vc.shape[0] != b - a):
                 _bad_chunk("v", a, b, vc)
-            if resolved == "numba" and (view is None or m != view[0].shape[-1]):
-                view = bufs if m == c else bufs.trimmed(m)  # (a shorter last chunk)
-            try:
-                try:  # (non-unit blocks are reported here, with the chunk: see _chunk_fk)
-                    if arrays_only:
-                        node_dq, node_tw, frame_dq, frame_tw = fast.kernel_arrays(
-                            dm, qc, vc, frames=want_frames, non_unit=first_policy, out=view)[4]
-                        result = None
-                    else:
-                        node_dq, node_tw, frame_dq, frame_tw, result = _chunk_fk(
-                            fast, dm, qc, vc, resolved, want_frames, view, with_result,
-                            first_policy)
-                except NonUnitConfigurationError:
-                    if non_unit != "warn":
-                        raise
-                    # again, normalised, and its warnings given the chunk's range
-                    with warnings.catch_warnings(record=True) as caught:
-                        warnings.simplefilter("always", NonUnitConfigurationWarning)
-                        node_dq, node_tw, frame_dq, frame_tw, result = _chunk_fk(
-                            fast, dm, qc, vc, resolved, want_frames, view, with_result, "warn")
-                    for w in caught:
-                        if issubclass(w.category, NonUnitConfigurationWarning):
-                            warnings.warn(f"in the chunk of configurations {a}…{b - 1}"
-                                          f" (indices in this message count from {a}):"
-                                          f" {w.message}", w.category, stacklevel=2)
-                        else:
-                            warnings.warn_explicit(w.message, w.category, w.filename,
-                                                   w.lineno)
-            except (ValueError, TypeError) as exc:  # name the chunk: indices count from a
-                raise type(exc)(f"in the chunk of configurations {a}…{b - 1} (indices in this"
-                                f" message count from {a}): {exc}") from exc
+            t0 = time.perf_counter()
+            result = _chunk(dm, qc, vc, data, resolved, non_unit, a, b)
             res.seconds_fk += time.perf_counter() - t0
+            m = b - a
             if res.joint_placements is not None:
-                _put_kept(res.joint_placements[a:b], node_dq[jnodes])
+                _put_kept(res.joint_placements[a:b], result._node_dq[jnodes, :, :m])
             if res.joint_twists is not None:
-                _put_kept(res.joint_twists[a:b], node_tw[jnodes])
-            if res.frame_placements is not None:
-                _put_kept(res.frame_placements[a:b], frame_dq[fnodes])
-            if res.frame_twists is not None:
-                _put_kept(res.frame_twists[a:b], frame_tw[fnodes])
+                _put_kept(res.joint_twists[a:b], result._node_tw[jnodes, :, :m])
+            if fsel.size:
+                frame_dq, frame_tw = result._frame_rows(with_v)
+                _put_kept(res.frame_placements[a:b], frame_dq[fsel])
+                if res.frame_twists is not None:
+                    _put_kept(res.frame_twists[a:b], frame_tw[fsel])
             if reduce is not None:
                 res.reduced.append(reduce(result, a, b))
             res.chunks += 1
             if bar is not None:
-                bar.update(m)
+                bar.update(b - a)
             if callback is not None:
                 callback(b, N)
     finally:
         if bar is not None:
             bar.close()
-    if bufs is not None and reduce is None:  # (no result object has seen them: not shared)
-        _give_back(dm, (c, with_v, want_frames), bufs)
     res.seconds = time.perf_counter() - t_start
     return res
+
+
+def _chunk(dm, qc, vc, data, backend, non_unit, a, b):
+    """One chunk's FK; errors and non-unit warnings say which chunk (indices count from a)."""
+    where = f"in the chunk of configurations {a}…{b - 1} (indices in this message count from {a})"
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", NonUnitConfigurationWarning)
+            result = dm.forward_kinematics(qc, vc, data=data, backend=backend, non_unit=non_unit)
+    except (ValueError, TypeError) as exc:
+        raise type(exc)(f"{where}: {exc}") from exc
+    for w in caught:
+        if issubclass(w.category, NonUnitConfigurationWarning):
+            warnings.warn(f"{where}: {w.message}", w.category, stacklevel=3)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return result

@@ -2,15 +2,14 @@
 
 :func:`forward_kinematics_dask` takes a ``dask.array`` of configurations ``(N, nq)``
 (chunked along the batch axis only) and returns lazy Dask arrays of placements and
-twists built with ``map_blocks``: each block is one call of the batched FK
-(:func:`dualkin.bridge.fast.forward_kinematics`, compiled kernel or numpy reference) on a
-worker. The same call runs on the local threaded scheduler, a ``dask.distributed``
+twists built with ``map_blocks``: each block is one call of ``dm.forward_kinematics``
+(compiled kernels or numpy reference) on a worker. The same call runs on the local threaded scheduler, a ``dask.distributed``
 ``LocalCluster`` (tests/test_dask.py starts one) or a real cluster: the
 :class:`~dualkin.bridge.model.DualModel` is pickled to the workers with the task graph
 (≈ 80 kB for panda); numba compiles the kernel once per worker process (or loads it from
 its cache). Install with ``pip install 'dualkin[scale]'``.
 
-Layout of the results (DESIGN.md conventions): placements ``(N, k, 8)`` unit dual
+Layout of the results (docs/design.md conventions): placements ``(N, k, 8)`` unit dual
 quaternions ``[r_w, r_x, r_y, r_z, s_w, s_x, s_y, s_z]`` (== ``data.oMi`` / ``data.oMf``),
 twists ``(N, k, 6)`` LOCAL (ω, v) (== ``data.v`` / ``getFrameVelocity(LOCAL)``).
 """
@@ -60,22 +59,16 @@ class DaskKinematics:
 
 def _block(qb, *rest, dm: DualModel, jnodes, fsel, with_v, backend, non_unit):
     """One Dask block: FK of ``qb`` ``(m, nq)`` → ``(m, k, 8 or 14)``."""
-    from . import fast
-
-    vb = rest[0] if with_v else None
-    res = fast.forward_kinematics(dm, qb, vb, frames=fsel.size > 0, non_unit=non_unit,
-                                  backend=backend)
-    parts = [np.moveaxis(res._node_dq[jnodes], -1, 0)]
-    if fsel.size:
-        parts_f = [np.moveaxis(res._frame_rows()[fsel], -1, 0)]
+    res = dm.forward_kinematics(qb, rest[0] if with_v else None, backend=backend,
+                                non_unit=non_unit)
+    rows = [res._node_dq[jnodes]]
     if with_v:
-        parts[0] = np.concatenate([parts[0], np.moveaxis(res._node_twist[jnodes], -1, 0)], -1)
-        if fsel.size:
-            ft = np.moveaxis(res._frame_twist_ref_rows("local")[fsel], -1, 0)
-            parts_f[0] = np.concatenate([parts_f[0], ft], -1)
+        rows = [np.concatenate([rows[0], res._node_tw[jnodes]], axis=1)]
     if fsel.size:
-        parts += parts_f
-    return np.concatenate(parts, axis=1)
+        frame_dq, frame_tw = res._frame_rows(with_v)
+        rows.append(np.concatenate([frame_dq[fsel], frame_tw[fsel]], axis=1) if with_v
+                    else frame_dq[fsel])
+    return np.moveaxis(np.concatenate(rows, axis=0), -1, 0)
 
 
 def forward_kinematics_dask(

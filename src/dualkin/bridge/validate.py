@@ -147,11 +147,9 @@ def resolve_backend(backend: str | None) -> str:
     checks the kernel whenever there is one. Raises ValueError for an unknown name and
     ImportError (with the install hint) for ``numba`` without numba.
     """
-    from . import fast
+    from .engine import resolve_backend as engine_backend
 
-    if backend is None or backend == "auto":
-        return "numba" if fast.numba_available() else "numpy"
-    return fast.resolve_backend(backend, 1)
+    return engine_backend("auto" if backend is None else backend)
 
 
 class _Samples:

@@ -1,0 +1,218 @@
+"""The kinematics engine: one entry point, two backends, ordinary threads.
+
+:func:`forward_kinematics` (also ``DualModel.forward_kinematics``) checks its inputs, picks
+the backend and fills the node buffers of a :class:`~dualkin.bridge.data.DualData` (the
+caller's, or fresh ones the result owns):
+
+* ``"numba"``: the compiled kernels of :mod:`dualkin.bridge.kernels`, on one thread for small
+  batches and on :func:`dualkin._threads.threads` threads from :data:`PARALLEL_MIN`
+  configurations on. The kernels scan q and v for NaN/inf and normalise the unit blocks of
+  q themselves; only when they flag something do the numpy checks run, to raise (or warn)
+  with the message that names the joint. A small call therefore costs little more than
+  numba's dispatch.
+* ``"numpy"``: the reference (:mod:`dualkin.bridge.reference`), the readable judge.
+* ``"auto"``: numba when it can be imported (it is a dependency; where it cannot, a
+  one-time warning names the cost), else numpy.
+
+The other batched entry points — frames, Jacobians, Cayley coordinates of results — are
+methods of the result (:mod:`dualkin.bridge.result`) and run on the result's backend.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import _compiled, _threads
+from .data import BLOCK, empty_node_buffers
+
+__all__ = ["BACKENDS", "PARALLEL_MIN", "forward_kinematics", "kernels", "resolve_backend",
+           "run"]
+
+#: accepted ``backend`` values
+BACKENDS = ("auto", "numba", "numpy")
+
+#: from this many configurations on a call shares its blocks between threads (measured in
+#: benchmarks/README.md: below it, handing blocks to a second thread costs more than it saves)
+PARALLEL_MIN = 4096
+
+_KERNELS = None
+_F64 = np.dtype(np.float64)
+
+
+def kernels():
+    """The kernel module (imported, and with it numba, on first use)."""
+    global _KERNELS
+    if _KERNELS is None:
+        try:
+            from . import kernels as module
+        except ImportError as exc:  # pragma: no cover - numba missing or broken
+            raise ImportError(f"the numba backend needs numba: pip install numba ({exc})") \
+                from None
+        _KERNELS = module
+    return _KERNELS
+
+
+def resolve_backend(backend) -> str:
+    """'numba' or 'numpy' for a ``backend`` argument (see the module docstring)."""
+    if backend == "numpy" or backend == "numba":
+        if backend == "numba" and not _compiled.numba_available():
+            raise ImportError("backend='numba' needs numba: pip install numba")
+        return backend
+    if backend == "auto" or backend is None:
+        if _compiled.numba_available():
+            return "numba"
+        _compiled.warn_numpy_fallback("dualkin.bridge")
+        return "numpy"
+    raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+
+
+_FIRST = set()
+
+
+def run(kernel, n: int, *args) -> list:
+    """Run a block kernel over n configurations: one thread below :data:`PARALLEL_MIN`."""
+    nblocks = -(-n // BLOCK)
+    nthreads = 1 if n < PARALLEL_MIN else None
+    if kernel not in _FIRST:  # the first call in a process may compile (or load the cache)
+        with _compiled.compiling("the kinematics kernels"):
+            out = _threads.run_blocks(kernel, nblocks, *args, nthreads=nthreads)
+        _FIRST.add(kernel)
+        return out
+    return _threads.run_blocks(kernel, nblocks, *args, nthreads=nthreads)
+
+
+def _packed(dm):
+    """The kernels' arrays of a model, made once and kept on it."""
+    packed = dm.__dict__.get("_packed")
+    if packed is None:
+        ints, reals = kernels().pack(dm)
+        units = np.array([(s, n) for s, n, _, _ in dm.unit_blocks], dtype=np.int64)
+        packed = dm.__dict__["_packed"] = (ints, reals, units.reshape(-1, 2))
+    return packed
+
+
+def _rows(x, size: int):
+    """x as a C-contiguous float64 ``(n, size)`` array when that needs no conversion, else None."""
+    if type(x) is np.ndarray and x.dtype is _F64 and x.ndim and x.shape[-1] == size \
+            and x.flags.c_contiguous:
+        return x.reshape(-1, size)
+    return None
+
+
+_NO_V = np.zeros((0, 0))
+
+
+def forward_kinematics(dm, q, v=None, *, data=None, backend="auto", non_unit="warn"):
+    """See :meth:`dualkin.bridge.DualModel.forward_kinematics`."""
+    from .result import KinematicsResult
+
+    be = resolve_backend(backend)
+    if non_unit not in ("warn", "raise"):
+        raise ValueError(f"non_unit must be 'warn' or 'raise', got {non_unit!r}")
+    q2, v2 = _rows(q, dm.nq), None if v is None else _rows(v, dm.nv)
+    if q2 is not None and (v is None or (v2 is not None and v.shape[:-1] == q.shape[:-1])) \
+            and be == "numba":
+        batch = q.shape[:-1]  # the common case: nothing to convert, the kernel checks the rest
+    else:
+        qc = dm.check_configuration(q, non_unit) if be == "numpy" else _as_rows(dm, q, "q")
+        vc = None if v is None else (dm.check_velocity(v) if be == "numpy"
+                                     else _as_rows(dm, v, "v"))
+        qc, vc, batch = dm.broadcast_batches(qc, vc)
+        n = math.prod(batch)
+        q2 = np.ascontiguousarray(qc.reshape(n, dm.nq))
+        v2 = None if vc is None else np.ascontiguousarray(vc.reshape(n, dm.nv))
+    n = q2.shape[0]
+    with_v = v2 is not None
+    if data is None:
+        node_dq, node_tw = empty_node_buffers(dm.n_nodes, n, with_v)
+        flags = np.zeros(-(-n // BLOCK), dtype=np.int8)
+    else:
+        data.check(dm, n, with_v)
+        node_dq, node_tw = data.node_placements, data.node_twists
+        flags = data.flags
+    if be == "numpy":
+        dq, tw = _reference(dm, q2, v2)
+        node_dq[1:, :, :n] = dq[1:]
+        if with_v:
+            node_tw[1:, :, :n] = tw[1:]
+    elif n:
+        ints, reals, units = _packed(dm)
+        from .model import UNIT_BLOCK_TOLERANCE
+
+        seen = run(kernels().fk_blocks, n, q2, v2 if with_v else _NO_V, ints, reals, units,
+                   UNIT_BLOCK_TOLERANCE, node_dq, node_tw if with_v else node_dq, flags)
+        if any(seen):
+            _report(dm, q2, v2, batch, non_unit, flags, node_dq, node_tw)
+    return KinematicsResult(dm, batch, q2, v2, node_dq, node_tw if with_v else None, be)
+
+
+def _reference(dm, q2, v2):
+    from . import reference
+
+    return reference.forward_kinematics(dm, q2, v2)
+
+
+def _as_rows(dm, x, name):
+    """Type and shape checks of q or v without the value scans (the kernel does those)."""
+    from .model import _as_real
+
+    arr = np.asarray(x)
+    if arr.dtype.kind == "f" and arr.dtype != _F64 or arr.dtype.kind in "iu":
+        arr = arr.astype(np.float64)
+    if arr.dtype is _F64 and arr.ndim and arr.shape[-1] == (dm.nq if name == "q" else dm.nv):
+        return arr
+    return _as_real(arr, name, dm.nq if name == "q" else dm.nv, "nq" if name == "q" else "nv", dm)
+
+
+def _report(dm, q2, v2, batch, non_unit, flags, node_dq, node_tw) -> None:
+    """What the kernel flagged: raise or warn with the numpy checks' messages (indices in the
+    caller's batch shape); recompute the blocks whose angles lie beyond the kernel's trusted
+    sincos range with the reference."""
+    nb = -(-q2.shape[0] // BLOCK)
+    f = np.bitwise_or.reduce(flags[:nb])
+    if f & 3:  # NaN/inf raise; a non-unit block warns (the kernel has normalised) or raises
+        dm.check_configuration(q2.reshape(batch + (dm.nq,)), non_unit)
+        if v2 is not None:
+            dm.check_velocity(v2.reshape(batch + (dm.nv,)))
+    if f & 4:
+        rows = np.flatnonzero(np.repeat(flags[:nb] & 4, BLOCK)[: q2.shape[0]])
+        qc = dm.check_configuration(q2[rows], "warn") if dm.unit_blocks else q2[rows]
+        dq, tw = _reference(dm, qc, None if v2 is None else v2[rows])
+        node_dq[1:, :, rows] = dq[1:]
+        if v2 is not None:
+            node_tw[1:, :, rows] = tw[1:]
+
+
+def warm_up() -> dict:
+    """Compile (or load from numba's cache) every compiled kernel; ``{what: seconds}``.
+
+    Runs each batched entry point once on a small model with every joint kind: FK with and
+    without velocities, frames, twists in every reference frame, Jacobians, Cayley-n
+    coordinates and their rates. ``dualkin compile`` calls it, e.g. when building an image.
+    """
+    import time
+
+    from ..robots.all_joints import all_joints_model
+    from .model import DualModel
+
+    dm = DualModel(all_joints_model())
+    n = 512  # enough poses for the compiled Cayley and tangent paths
+    q = np.tile(dm.neutral(), (n, 1))
+    v = np.ones((n, dm.nv))
+    out = {}
+
+    def step(what, fn):
+        t = time.perf_counter()
+        value = fn()
+        out[what] = time.perf_counter() - t
+        return value
+
+    step("forward kinematics", lambda: dm.forward_kinematics(q, backend="numba"))
+    res = step("forward kinematics with twists", lambda: dm.forward_kinematics(q, v, backend="numba"))
+    step("frames and twists", lambda: [res.frame_twists(r) for r in ("local", "world", "lwa")])
+    step("Jacobians", lambda: (res.joint_jacobians(), res.frame_jacobian(1, "local"),
+                               res.frame_jacobian(1, "local_world_aligned")))
+    step("Cayley-n coordinates and rates", lambda: res.cayley_rates(3, joint=1))
+    return out

@@ -1,0 +1,518 @@
+"""The compiled kernels of the bridge (numba; imported lazily by :mod:`dualkin.bridge.engine`).
+
+Every kernel is ``kernel(b0, b1, *args)``: it processes blocks ``b0 … b1 − 1`` of
+:data:`B` configurations, releases the GIL, and is shared between threads by
+:func:`dualkin._threads.run_blocks`. The joint formulas are not written here: the kernels
+compile the functions of the joint-kind table (:mod:`dualkin.bridge.joints`) that the numpy
+reference runs on arrays.
+
+Layout (docs/design.md, docs/performance.md). Results are structure-of-arrays with the
+batch last: placements ``(n_nodes, 8, n)``, twists ``(n_nodes, 6, n)``, Jacobians
+``(6, ncols, n)``. Inside a block every loop runs over the block's configurations t with
+the rows it touches at fixed offsets, so that LLVM vectorises it; the half-angle sine and
+cosine of one-dof joints come from the vectorisable :func:`dualkin._jit.sincos`. A loop
+touches at most twenty rows: beyond that LLVM gives up proving that the rows it writes do
+not overlap those it reads, which is why products are split into a real and a dual loop.
+
+Per node (paper notation): the parent-relative placement A = P ⊗ M_j(q) = Σ_m c_m(q) P⊗E_m
+(the node's table of P ⊗ E_m, :attr:`DualModel.nodes_basis`), the world placement
+oMᵢ = oM_parent ⊗ A (Eq. 21) and the LOCAL twist vᵢ = Δ(A)ᵀ v_parent + S(q) q̇ (Pinocchio's
+``liMi.actInv(v[parent]) + jdata.v``), with Δ(A)ᵀ(ω + εv) = Rᵀω + ε(Rᵀv − p' × Rᵀω),
+p' = Rᵀp = 2 vec(r* s).
+
+Input checks live in the kernel too (so that a small call costs little): q and v are
+scanned for NaN/inf and the unit blocks of q normalised (scaled by their largest entry, so
+neither overflow nor underflow); ``flags[block]`` gets bit 0 for a non-finite entry, bit 1
+for a unit block whose norm is off by more than the tolerance, bit 2 for an angle beyond
+:data:`dualkin._jit.SINCOS_LIMIT`. The engine then reports them with the numpy checks.
+"""
+
+from __future__ import annotations
+
+from types import FunctionType
+
+import numpy as np
+from numba import njit
+
+from .. import _jit
+from .._compiled import source_stamp
+from .._jit import _FM, SINCOS_LIMIT, prefer_wide_vectors, sincos
+from . import joints
+
+__all__ = ["B", "INT_COLUMNS", "fk_blocks", "frame_blocks", "jacobian_blocks", "pack",
+           "twist_blocks"]
+
+#: configurations per block: the rows of a node (8 + 6) for 256 configurations are 28 kB
+B = 256
+
+#: columns of the kernels' int table (one row per node), see :func:`pack`
+INT_COLUMNS = ("kind", "parent", "idx_q", "idx_v", "mode", "basis_size", "nv", "ext_v")
+
+_OPTS = {"fastmath": _FM, "error_model": "numpy"}
+
+
+def _compile_table():
+    """numba versions of the joint table's functions (same code, helpers compiled inline)."""
+    names = ("qmul", "_pose", "_half", "joint_angle", "one_dof_coefficients",
+             "one_dof_subspace", "coefficients", "subspace_velocity")
+    scope = dict(vars(joints))
+    out = {}
+    for name in names:
+        f = getattr(joints, name)
+        # the small functions are inlined where they are called with constant kinds (then
+        # folded to one kind's formula); the two big ones are compiled once and called
+        inline = "never" if name in ("coefficients", "subspace_velocity") else "always"
+        out[name] = scope[name] = njit(inline=inline, **_OPTS)(
+            FunctionType(f.__code__, scope, name, f.__defaults__))
+    return out
+
+
+_TABLE = _compile_table()
+_coefficients = _TABLE["coefficients"]
+_one_dof_coefficients = _TABLE["one_dof_coefficients"]
+_subspace = _TABLE["subspace_velocity"]
+_one_dof_subspace = _TABLE["one_dof_subspace"]
+_angle = _TABLE["joint_angle"]
+_qmul = _TABLE["qmul"]
+
+_ONE_DOF_MAX = 3  # kinds 1 (revolute), 2 (prismatic), 3 (helical)
+
+
+def pack(dm) -> tuple:
+    """The kernels' model arrays of a DualModel: ``(ints (n_nodes, 8), reals (n_nodes, 76))``.
+
+    ``reals[i, :64]`` is P ⊗ E_m row-major (m, component), ``reals[i, 64:]`` the node's
+    parameter row (:data:`dualkin.bridge.joints.PARAMETERS`).
+    """
+    ints = np.stack([dm.nodes_kind.astype(np.int64), dm.nodes_parent, dm.nodes_idx_q,
+                     dm.nodes_idx_v, dm.nodes_mode, dm.nodes_basis_size, dm.nodes_nv,
+                     dm.nodes_ext_v], axis=1)
+    reals = np.concatenate([dm.nodes_basis.reshape(dm.n_nodes, 64), dm.nodes_params], axis=1)
+    return np.ascontiguousarray(ints), np.ascontiguousarray(reals)
+
+
+@njit(inline="always", **_OPTS)
+def _dq_rows(X, t):
+    return (X[0, t], X[1, t], X[2, t], X[3, t], X[4, t], X[5, t], X[6, t], X[7, t])
+
+
+@njit(inline="always", **_OPTS)
+def _act_inv(a, w0, w1, w2, u0, u1, u2):
+    """Δ(â)ᵀ (ω + εv) for a unit dual quaternion â = [r; s] (8-tuple): ``M.actInv`` on (ω; v)."""
+    rw, rx, ry, rz, sw, sx, sy, sz = a
+    R00 = 1.0 - 2.0 * (ry * ry + rz * rz)
+    R01 = 2.0 * (rx * ry - rw * rz)
+    R02 = 2.0 * (rx * rz + rw * ry)
+    R10 = 2.0 * (rx * ry + rw * rz)
+    R11 = 1.0 - 2.0 * (rx * rx + rz * rz)
+    R12 = 2.0 * (ry * rz - rw * rx)
+    R20 = 2.0 * (rx * rz - rw * ry)
+    R21 = 2.0 * (ry * rz + rw * rx)
+    R22 = 1.0 - 2.0 * (rx * rx + ry * ry)
+    o0 = R00 * w0 + R10 * w1 + R20 * w2
+    o1 = R01 * w0 + R11 * w1 + R21 * w2
+    o2 = R02 * w0 + R12 * w1 + R22 * w2
+    p0 = 2.0 * (rw * sx - sw * rx - (ry * sz - rz * sy))
+    p1 = 2.0 * (rw * sy - sw * ry - (rz * sx - rx * sz))
+    p2 = 2.0 * (rw * sz - sw * rz - (rx * sy - ry * sx))
+    l0 = R00 * u0 + R10 * u1 + R20 * u2 - (p1 * o2 - p2 * o1)
+    l1 = R01 * u0 + R11 * u1 + R21 * u2 - (p2 * o0 - p0 * o2)
+    l2 = R02 * u0 + R12 * u1 + R22 * u2 - (p0 * o1 - p1 * o0)
+    return o0, o1, o2, l0, l1, l2
+
+
+@njit(inline="always", **_OPTS)
+def _act(a, w0, w1, w2, u0, u1, u2):
+    """Δ(â)(ω + εv): ω' = Rω, v' = Rv + p × Rω (``M.act`` on (ω; v)), p = 2 s r*."""
+    rw, rx, ry, rz, sw, sx, sy, sz = a
+    ow, ox, oy, oz = _qmul(rw, rx, ry, rz, 0.0, w0, w1, w2)
+    _, o0, o1, o2 = _qmul(ow, ox, oy, oz, rw, -rx, -ry, -rz)
+    vw, vx, vy, vz = _qmul(rw, rx, ry, rz, 0.0, u0, u1, u2)
+    _, v0, v1, v2 = _qmul(vw, vx, vy, vz, rw, -rx, -ry, -rz)
+    _, p0, p1, p2 = _qmul(sw, sx, sy, sz, rw, -rx, -ry, -rz)
+    p0, p1, p2 = 2.0 * p0, 2.0 * p1, 2.0 * p2
+    return o0, o1, o2, v0 + p1 * o2 - p2 * o1, v1 + p2 * o0 - p0 * o2, v2 + p0 * o1 - p1 * o0
+
+
+_ROWS = 14  # a node's rows in a block: 8 placement components, 6 twist components
+_HELICAL = 3
+_C, _A, _S = 0, 8 * B, 16 * B  # rows of the per-node scratch X: coefficients, A, S(q) q̇
+
+
+@njit(inline="always")
+def _u(i):
+    """An index as unsigned: numba then emits no negative-index wraparound (which would
+    stop LLVM from vectorising the loop)."""
+    return np.uint64(i)
+
+
+@njit(**_OPTS)
+def _normalise(QT, o, length, m, tol):
+    """Normalise the unit block of ``length`` rows at ``QT[o:]``, scaled by its largest
+    entry (no overflow or underflow); True if a norm was off by more than ``tol``."""
+    off = False
+    for t in range(m):
+        big = 0.0
+        for j in range(length):
+            big = max(big, abs(QT[_u(o + j * B + t)]))
+        inv = 1.0 / big if big > 0.0 else 0.0
+        ss = 0.0
+        for j in range(length):
+            y = QT[_u(o + j * B + t)] * inv
+            ss += y * y
+        norm = np.sqrt(ss)
+        if not abs(big * norm - 1.0) <= tol:
+            off = True
+        k = inv / norm if norm > 0.0 else 0.0
+        for j in range(length):
+            QT[_u(o + j * B + t)] *= k
+    return off
+
+
+@njit(inline="always", **_OPTS)
+def _one_dof_rows(kind, mode, prm, QT, oq, X, m):
+    """Coefficient rows of a one-dof node (:func:`joints.coefficients` of θ); flag 4 if
+    some |θ| is beyond SINCOS_LIMIT. Inlined with a constant kind and mode, the common
+    nodes (mode 0: θ read from q as it is) get one vectorised loop."""
+    over = 0
+    scale, offset = prm[10], prm[11]
+    for t in range(m):
+        th = _angle(mode, scale, offset, QT[_u(oq + t)], QT[_u(oq + B + t)])
+        sh, ch = sincos(0.5 * th)
+        c = _one_dof_coefficients(kind, ch, sh, th, prm[6])
+        X[_u(t)], X[_u(B + t)] = c[0], c[1]
+        if kind == _HELICAL:
+            X[_u(2 * B + t)], X[_u(3 * B + t)] = c[2], c[3]
+        over += abs(th) > SINCOS_LIMIT
+    return 0 if over == 0 else 4
+
+
+@njit(**_OPTS)
+def _coefficient_rows(kind, mode, prm, QT, oq, X, m):
+    """Coefficient rows c_m (:func:`joints.coefficients`) of node of ``kind``; returns the
+    flags (4: an angle beyond SINCOS_LIMIT)."""
+    prefer_wide_vectors()
+    if kind == 1 and mode == 0:  # (most nodes)
+        return _one_dof_rows(1, 0, prm, QT, oq, X, m)
+    if kind >= 1 and kind <= _ONE_DOF_MAX:
+        return _one_dof_rows(kind, mode, prm, QT, oq, X, m)
+    for t in range(m):
+        c = _coefficients(kind, prm, 0.0, 0.0, 0.0, QT[_u(oq + t)], QT[_u(oq + B + t)],
+                          QT[_u(oq + 2 * B + t)], QT[_u(oq + 3 * B + t)],
+                          QT[_u(oq + 4 * B + t)], QT[_u(oq + 5 * B + t)],
+                          QT[_u(oq + 6 * B + t)])
+        X[_u(t)], X[_u(B + t)], X[_u(2 * B + t)], X[_u(3 * B + t)] = c[0], c[1], c[2], c[3]
+        X[_u(4 * B + t)], X[_u(5 * B + t)], X[_u(6 * B + t)], X[_u(7 * B + t)] = \
+            c[4], c[5], c[6], c[7]
+    return 0
+
+
+@njit(**_OPTS)
+def _local_rows(PE, kb, X, m):
+    """A = Σ_{m<kb} c_m (P ⊗ E_m) into the A rows of X (``PE`` row-major (m, component))."""
+    prefer_wide_vectors()
+    for r in range(8):
+        e0, e1, e2, e3 = PE[r], PE[8 + r], PE[16 + r], PE[24 + r]
+        o = _A + r * B
+        if kb <= 2:
+            for t in range(m):
+                X[_u(o + t)] = X[_u(t)] * e0 + X[_u(B + t)] * e1
+        elif kb <= 4:
+            for t in range(m):
+                X[_u(o + t)] = (X[_u(t)] * e0 + X[_u(B + t)] * e1 + X[_u(2 * B + t)] * e2
+                                + X[_u(3 * B + t)] * e3)
+        else:
+            e4, e5, e6, e7 = PE[32 + r], PE[40 + r], PE[48 + r], PE[56 + r]
+            for t in range(m):
+                X[_u(o + t)] = (X[_u(t)] * e0 + X[_u(B + t)] * e1 + X[_u(2 * B + t)] * e2
+                                + X[_u(3 * B + t)] * e3 + X[_u(4 * B + t)] * e4
+                                + X[_u(5 * B + t)] * e5 + X[_u(6 * B + t)] * e6
+                                + X[_u(7 * B + t)] * e7)
+
+
+@njit(inline="always", **_OPTS)
+def _w8(W, o, t):
+    return (W[_u(o + t)], W[_u(o + B + t)], W[_u(o + 2 * B + t)], W[_u(o + 3 * B + t)],
+            W[_u(o + 4 * B + t)], W[_u(o + 5 * B + t)], W[_u(o + 6 * B + t)],
+            W[_u(o + 7 * B + t)])
+
+
+@njit(**_OPTS)
+def _placement_rows(W, op, oi, X, m):
+    """oMᵢ = oM_parent ⊗ A (Eq. 21): the real part, then the dual part (fewer rows a loop)."""
+    prefer_wide_vectors()
+    for t in range(m):
+        x = _qmul(W[_u(op + t)], W[_u(op + B + t)], W[_u(op + 2 * B + t)], W[_u(op + 3 * B + t)],
+                  X[_u(_A + t)], X[_u(_A + B + t)], X[_u(_A + 2 * B + t)], X[_u(_A + 3 * B + t)])
+        W[_u(oi + t)], W[_u(oi + B + t)], W[_u(oi + 2 * B + t)], W[_u(oi + 3 * B + t)] = x
+    for t in range(m):
+        P = _w8(W, op, t)
+        A = _w8(X, _A, t)
+        d1 = _qmul(P[0], P[1], P[2], P[3], A[4], A[5], A[6], A[7])
+        d2 = _qmul(P[4], P[5], P[6], P[7], A[0], A[1], A[2], A[3])
+        W[_u(oi + 4 * B + t)] = d1[0] + d2[0]
+        W[_u(oi + 5 * B + t)] = d1[1] + d2[1]
+        W[_u(oi + 6 * B + t)] = d1[2] + d2[2]
+        W[_u(oi + 7 * B + t)] = d1[3] + d2[3]
+
+
+@njit(inline="always", **_OPTS)
+def _one_dof_subspace_loop(kind, prm, VT, ov, X, m):
+    for t in range(m):
+        s = _one_dof_subspace(kind, prm, VT[_u(ov + t)])
+        X[_u(_S + t)], X[_u(_S + B + t)], X[_u(_S + 2 * B + t)] = s[0], s[1], s[2]
+        X[_u(_S + 3 * B + t)], X[_u(_S + 4 * B + t)], X[_u(_S + 5 * B + t)] = s[3], s[4], s[5]
+
+
+@njit(**_OPTS)
+def _subspace_loop(kind, prm, QT, oq, VT, ov, X, m):
+    for t in range(m):
+        v0 = VT[_u(ov + t)]
+        s = _subspace(kind, prm, v0, QT[_u(oq + t)], QT[_u(oq + B + t)], QT[_u(oq + 2 * B + t)],
+                      v0, VT[_u(ov + B + t)], VT[_u(ov + 2 * B + t)], VT[_u(ov + 3 * B + t)],
+                      VT[_u(ov + 4 * B + t)], VT[_u(ov + 5 * B + t)])
+        X[_u(_S + t)], X[_u(_S + B + t)], X[_u(_S + 2 * B + t)] = s[0], s[1], s[2]
+        X[_u(_S + 3 * B + t)], X[_u(_S + 4 * B + t)], X[_u(_S + 5 * B + t)] = s[3], s[4], s[5]
+
+
+@njit(**_OPTS)
+def _subspace_rows(kind, prm, QT, oq, VT, ov, X, m):
+    """S(q) q̇ (:func:`joints.subspace_velocity`) into the S rows of X (one-dof kinds get a
+    loop of their own, vectorised)."""
+    prefer_wide_vectors()
+    if kind == 1:
+        _one_dof_subspace_loop(1, prm, VT, ov, X, m)
+    elif kind >= 1 and kind <= _ONE_DOF_MAX:
+        _one_dof_subspace_loop(kind, prm, VT, ov, X, m)
+    else:
+        _subspace_loop(kind, prm, QT, oq, VT, ov, X, m)
+
+
+@njit(**_OPTS)
+def _twist_rows(W, op, oi, X, m):
+    """vᵢ = Δ(A)ᵀ v_parent + S(q) q̇: the angular part, then the linear part."""
+    prefer_wide_vectors()
+    tp = op + 8 * B
+    ti = oi + 8 * B
+    for t in range(m):
+        rw, rx, ry, rz = X[_u(_A + t)], X[_u(_A + B + t)], X[_u(_A + 2 * B + t)], \
+            X[_u(_A + 3 * B + t)]
+        o = _act_inv((rw, rx, ry, rz, 0.0, 0.0, 0.0, 0.0), W[_u(tp + t)], W[_u(tp + B + t)],
+                     W[_u(tp + 2 * B + t)], 0.0, 0.0, 0.0)
+        W[_u(ti + t)] = o[0] + X[_u(_S + t)]
+        W[_u(ti + B + t)] = o[1] + X[_u(_S + B + t)]
+        W[_u(ti + 2 * B + t)] = o[2] + X[_u(_S + 2 * B + t)]
+    for t in range(m):
+        o = _act_inv(_w8(X, _A, t), W[_u(tp + t)], W[_u(tp + B + t)], W[_u(tp + 2 * B + t)],
+                     W[_u(tp + 3 * B + t)], W[_u(tp + 4 * B + t)], W[_u(tp + 5 * B + t)])
+        W[_u(ti + 3 * B + t)] = o[3] + X[_u(_S + 3 * B + t)]
+        W[_u(ti + 4 * B + t)] = o[4] + X[_u(_S + 4 * B + t)]
+        W[_u(ti + 5 * B + t)] = o[5] + X[_u(_S + 5 * B + t)]
+
+
+def _build(stamp: str):
+    """The entry kernels, closing over the stamp of the sources they compile (numba's cache
+    key includes the closure: a change in joints.py or _jit.py recompiles them)."""
+
+    @njit(cache=True, nogil=True, **_OPTS)
+    def fk_blocks(b0, b1, q, v, ints, reals, units, unit_tol, out_dq, out_tw, flags):
+        """Placements ``out_dq (n_nodes, 8, ≥n)`` and, if v has rows, LOCAL twists
+        ``out_tw (n_nodes, 6, ≥n)`` of configurations ``q (n, nq)``, ``v (n, nv)``.
+
+        ``units`` ``(k, 2)``: (start, length) of the unit blocks of q; ``unit_tol``: the
+        tolerance of their norms; ``flags (nblocks,)``: see the module docstring. Returns
+        the union of the blocks' flags. A block's rows live in the scratch ``W`` (node i's
+        eight placement rows then six twist rows from ``i·14·B``), every row ``B`` apart,
+        and are copied out when the node is done.
+        """
+        if stamp == "":
+            return 0
+        prefer_wide_vectors()
+        seen = 0
+        n, nq = q.shape
+        nv = v.shape[1]
+        with_v = v.shape[0] > 0
+        nn = ints.shape[0]
+        cap = out_dq.shape[2]
+        OD = out_dq.reshape(-1)
+        OT = out_tw.reshape(-1)
+        W = np.zeros(nn * _ROWS * B)
+        for t in range(B):
+            W[t] = 1.0  # node 0, the universe: identity placement, zero twist
+        QT = np.zeros((nq + 7) * B)
+        VT = np.zeros((nv + 6) * B)
+        X = np.empty(22 * B)  # per node: coefficients (8 rows), A (8 rows), S(q) q̇ (6 rows)
+        F = np.empty(B)
+        for blk in range(b0, b1):
+            a = blk * B
+            m = min(B, n - a)
+            flag = 0
+            # --- the block's q and v, transposed; NaN/inf; unit blocks -------------------
+            for t in range(m):
+                F[t] = 0.0
+            for r in range(nq):
+                for t in range(m):
+                    x = q[a + t, r]
+                    QT[_u(r * B + t)] = x
+                    F[t] += 0.0 * x
+            for r in range(nv if with_v else 0):
+                for t in range(m):
+                    x = v[a + t, r]
+                    VT[_u(r * B + t)] = x
+                    F[t] += 0.0 * x
+            for t in range(m):
+                if F[t] != 0.0:
+                    flag |= 1
+            for u in range(units.shape[0]):
+                if _normalise(QT, units[u, 0] * B, units[u, 1], m, unit_tol):
+                    flag |= 2
+            # --- the nodes, parents first ------------------------------------------------
+            for i in range(1, nn):
+                kind, p, iq, iv, mode, kb = (ints[i, 0], ints[i, 1], ints[i, 2], ints[i, 3],
+                                             ints[i, 4], ints[i, 5])
+                oq = max(iq, 0) * B
+                ov = max(iv, 0) * B
+                oi = i * _ROWS * B
+                op = p * _ROWS * B
+                prm = reals[i, 64:]
+                flag |= _coefficient_rows(kind, mode, prm, QT, oq, X, m)
+                _local_rows(reals[i, :64], kb, X, m)
+                _placement_rows(W, op, oi, X, m)
+                for r in range(8):
+                    base = (i * 8 + r) * cap + a
+                    for t in range(m):
+                        OD[_u(base + t)] = W[_u(oi + r * B + t)]
+                if not with_v:
+                    continue
+                _subspace_rows(kind, prm, QT, oq, VT, ov, X, m)
+                _twist_rows(W, op, oi, X, m)
+                for r in range(6):
+                    base = (i * 6 + r) * cap + a
+                    for t in range(m):
+                        OT[_u(base + t)] = W[_u(oi + (8 + r) * B + t)]
+            flags[blk] = flag
+            seen |= flag
+        return seen
+
+    @njit(cache=True, nogil=True, **_OPTS)
+    def frame_blocks(b0, b1, n, node_dq, node_tw, frame_node, frame_dq, out_dq, out_tw):
+        """Frame placements oM_f = oM_node ⊗ F ``out_dq (nf, 8, ≥n)`` and, if ``out_tw``
+        has rows, LOCAL frame twists Δ(F)ᵀ v_node ``out_tw (nf, 6, ≥n)``."""
+        if stamp == "":
+            return 0
+        prefer_wide_vectors()
+        with_v = out_tw.shape[0] > 0
+        for blk in range(b0, b1):
+            a = blk * B
+            m = min(B, n - a)
+            for f in range(frame_node.shape[0]):
+                k = frame_node[f]
+                Fq = frame_dq[f]
+                X = node_dq[k, :, a : a + m]
+                O = out_dq[f, :, a : a + m]
+                for t in range(m):
+                    x = _qmul(X[0, t], X[1, t], X[2, t], X[3, t], Fq[0], Fq[1], Fq[2], Fq[3])
+                    O[0, t], O[1, t], O[2, t], O[3, t] = x
+                for t in range(m):
+                    d1 = _qmul(X[0, t], X[1, t], X[2, t], X[3, t], Fq[4], Fq[5], Fq[6], Fq[7])
+                    d2 = _qmul(X[4, t], X[5, t], X[6, t], X[7, t], Fq[0], Fq[1], Fq[2], Fq[3])
+                    O[4, t] = d1[0] + d2[0]
+                    O[5, t] = d1[1] + d2[1]
+                    O[6, t] = d1[2] + d2[2]
+                    O[7, t] = d1[3] + d2[3]
+                if with_v:
+                    T = node_tw[k, :, a : a + m]
+                    OT = out_tw[f, :, a : a + m]
+                    Ft = (Fq[0], Fq[1], Fq[2], Fq[3], Fq[4], Fq[5], Fq[6], Fq[7])
+                    for t in range(m):
+                        o = _act_inv(Ft, T[0, t], T[1, t], T[2, t], T[3, t], T[4, t], T[5, t])
+                        OT[0, t], OT[1, t], OT[2, t], OT[3, t], OT[4, t], OT[5, t] = o
+        return 0
+
+    @njit(cache=True, nogil=True, **_OPTS)
+    def jacobian_blocks(b0, b1, n, q, ints, reals, node_dq, nodes, express, reference,
+                        extended, out):
+        """Jacobian columns ``out (6, ncols, ≥n)``, rows [v; ω] (Pinocchio's order).
+
+        Column of dof j of every node in ``nodes``: its WORLD screw Δ(oM_node) S e_j
+        (mimic nodes add theirs to the mimicked joint's column unless ``extended``, where
+        every node has its own, Pinocchio's ``nvExtended`` layout); then expressed at the
+        placements ``express (8, ≥n)``: ``reference`` 0 WORLD, 1 LOCAL (Δ(X)ᵀ), 2
+        LOCAL_WORLD_ALIGNED (v + ω × p_X).
+        """
+        if stamp == "":
+            return 0
+        prefer_wide_vectors()
+        ncols = out.shape[1]
+        for blk in range(b0, b1):
+            a = blk * B
+            m = min(B, n - a)
+            for c in range(ncols):
+                O = out[:, c, a : a + m]
+                for r in range(6):
+                    for t in range(m):
+                        O[r, t] = 0.0
+            for i in nodes:
+                kind, iq, nvk = ints[i, 0], max(ints[i, 2], 0), ints[i, 6]
+                col0 = ints[i, 7] if extended else ints[i, 3]
+                prm = reals[i, 64:]
+                X = node_dq[i, :, a : a + m]
+                E = express[:, a : a + m]
+                for j in range(nvk):
+                    O = out[:, col0 + j, a : a + m]
+                    e = (1.0 if j == 0 else 0.0, 1.0 if j == 1 else 0.0, 1.0 if j == 2 else 0.0,
+                         1.0 if j == 3 else 0.0, 1.0 if j == 4 else 0.0, 1.0 if j == 5 else 0.0)
+                    for t in range(m):
+                        qa = q[a + t, iq] if q.shape[1] > iq else 0.0
+                        qb = q[a + t, iq + 1] if q.shape[1] > iq + 1 else 0.0
+                        qc = q[a + t, iq + 2] if q.shape[1] > iq + 2 else 0.0
+                        s = _subspace(kind, prm, 1.0, qa, qb, qc, e[0], e[1], e[2], e[3], e[4],
+                                      e[5])
+                        w = _act(_dq_rows(X, t), s[0], s[1], s[2], s[3], s[4], s[5])
+                        if reference == 1:
+                            w = _act_inv(_dq_rows(E, t), w[0], w[1], w[2], w[3], w[4], w[5])
+                        elif reference == 2:
+                            rw, rx, ry, rz = E[0, t], E[1, t], E[2, t], E[3, t]
+                            _, p0, p1, p2 = _qmul(E[4, t], E[5, t], E[6, t], E[7, t],
+                                                  rw, -rx, -ry, -rz)
+                            p0, p1, p2 = 2.0 * p0, 2.0 * p1, 2.0 * p2
+                            w = (w[0], w[1], w[2], w[3] + w[1] * p2 - w[2] * p1,
+                                 w[4] + w[2] * p0 - w[0] * p2, w[5] + w[0] * p1 - w[1] * p0)
+                        O[0, t] += w[3]
+                        O[1, t] += w[4]
+                        O[2, t] += w[5]
+                        O[3, t] += w[0]
+                        O[4, t] += w[1]
+                        O[5, t] += w[2]
+        return 0
+
+    @njit(cache=True, nogil=True, **_OPTS)
+    def twist_blocks(b0, b1, n, dq, tw, reference, out):
+        """LOCAL twists ``tw (k, 6, ≥n)`` of placements ``dq (k, 8, ≥n)`` re-expressed in
+        ``out (k, 6, ≥n)``: ``reference`` 0 WORLD Δ(X)(ω + εv), else LOCAL_WORLD_ALIGNED
+        (Rω, Rv)."""
+        if stamp == "":
+            return 0
+        prefer_wide_vectors()
+        for blk in range(b0, b1):
+            a = blk * B
+            m = min(B, n - a)
+            for k in range(dq.shape[0]):
+                X = dq[k, :, a : a + m]
+                T = tw[k, :, a : a + m]
+                O = out[k, :, a : a + m]
+                for t in range(m):
+                    x = _dq_rows(X, t)
+                    if reference == 0:
+                        o = _act(x, T[0, t], T[1, t], T[2, t], T[3, t], T[4, t], T[5, t])
+                    else:
+                        r = (x[0], x[1], x[2], x[3], 0.0, 0.0, 0.0, 0.0)
+                        o = _act(r, T[0, t], T[1, t], T[2, t], T[3, t], T[4, t], T[5, t])
+                    O[0, t], O[1, t], O[2, t], O[3, t], O[4, t], O[5, t] = o
+        return 0
+
+    return fk_blocks, frame_blocks, jacobian_blocks, twist_blocks
+
+
+fk_blocks, frame_blocks, jacobian_blocks, twist_blocks = _build(
+    source_stamp(__file__, joints.__file__, _jit.__file__))
