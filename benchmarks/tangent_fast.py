@@ -7,13 +7,14 @@ Per-pose time of every fast operator and of its numpy reference on the same inpu
 (:func:`dualkin.kinematics.fast.tangent_samples`: principal-chart Cayley-n coordinates and
 dual Euler vectors with rotation angles uniform in [0, π), normal translations and twists),
 measured interleaved in one run (each round runs every contender once, the best round is
-kept: the machine is shared and noisy, PERF.md), the first call of each (compilation or
-cache load) made before the rounds. Fast results are fresh arrays, input checks included.
+kept: the machine is shared and noisy, docs/performance.md), the first call of each
+(compilation or cache load) made before the rounds. Fast results are fresh arrays, input
+checks included.
 
 Pinocchio, per call on 10⁴ motions in a Python loop, timed in the same rounds:
-``pin.Jexp6(Motion(α⁰, α))`` — the 6×6 block of dexp_αᵀ (MATH.md §2), so it sits on the
-``dexp`` and ``dexp_body`` rows — and ``pin.Jlog6(exp6(Motion))``, the block of dexp_α^{−T}
-(``dexp_inv_body``). Columns ``peer/fast`` compare a call with one pose of the batch.
+``pin.Jexp6(Motion(α⁰, α))`` — the 6×6 block of dexp_αᵀ (docs/maths.md §2), so it sits on
+the ``dexp`` and ``dexp_body`` rows — and ``pin.Jlog6(exp6(Motion))``, the block of
+dexp_α^{−T} (``dexp_inv_body``). Columns ``peer/fast`` compare a call with one pose of the batch.
 
 ``max diff`` is the scale-relative max difference between fast and reference over the
 whole batch (per pose max|Δ| / max(1, max|ref|), real and dual parts); the last line
@@ -30,9 +31,35 @@ import os
 import numpy as np
 import pinocchio as pin
 
-from dualkin import _parallel
-from dualkin.bridge.fast.bench import pinocchio_tangent_peers as pinocchio_peers
+from dualkin import _threads
 from dualkin.kinematics import fast
+
+#: Pinocchio calls per peer round
+PIN_MOTIONS = 10_000
+
+
+def pinocchio_peers(n_poses: int, seed: int = 0):
+    """``pin.Jexp6`` / ``pin.Jlog6`` loops over 10⁴ of the benchmark's dual Euler vectors (timed
+    per call): the peers of the ``dexp``/``dexp_body`` and ``dexp_inv_body`` rows. Returns
+    ``(peers, a, motions)`` (see :func:`dualkin.kinematics.fast.tangent_rows`)."""
+    _, a, _ = fast.tangent_samples(n_poses, 3, seed)
+    k = min(PIN_MOTIONS, n_poses)
+    motions = [pin.Motion(a.dual[i], a.real[i]) for i in range(k)]
+    placements = [pin.exp6(m) for m in motions]
+
+    def jexp6():
+        for m in motions:
+            pin.Jexp6(m)
+
+    def jlog6():
+        for M in placements:
+            pin.Jlog6(M)
+
+    peers = [
+        {"name": "pin.Jexp6", "fn": jexp6, "calls": k, "operators": ("dexp", "dexp_body")},
+        {"name": "pin.Jlog6", "fn": jlog6, "calls": k, "operators": ("dexp_inv_body",)},
+    ]
+    return peers, a[:k], motions
 
 
 def jexp6_agreement(a, motions) -> tuple[float, float]:
@@ -75,7 +102,7 @@ def main():
     rows = fast.tangent_rows(args.poses, args.rounds, n=args.n, operators=args.operators,
                              threads=args.threads, peers=peers,
                              progress=lambda s: print("…", s, flush=True))
-    threads = args.threads or _parallel.threads()
+    threads = args.threads or _threads.threads()
     print()
     print(f"{args.poses} poses, Cayley order {args.n}, threads {threads}, best of"
           f" {args.rounds} interleaved rounds, load average {os.getloadavg()[0]:.2f};"

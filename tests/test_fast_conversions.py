@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -82,7 +83,10 @@ def test_round_trip_and_closed_form(poses, n):
     assert np.allclose(norm_v, np.tan(half / n), rtol=1e-13, atol=1e-15)
 
 
-def test_batch_shapes_small_batches_and_errors():
+def test_batch_shapes_small_batches_and_errors(monkeypatch):
+    from dualkin.cayley import fast
+
+    monkeypatch.setattr(fast, "_MIN_BLOCKS", 1)  # two threads from two blocks on
     q = _poses(2 * MIN_BATCH, seed=4)
     shaped = DualQuaternion._new(q.real.reshape(2, MIN_BATCH, 4), q.dual.reshape(2, MIN_BATCH, 4))
     v = cayley_inverse_fast(shaped, 3)
@@ -116,30 +120,35 @@ def test_import_dualkin_does_not_import_numba():
     assert out.stdout.strip() == "False"
 
 
-def test_pooled_results_are_never_overwritten_while_alive(poses):
-    """Results come from a buffer pool: a live result keeps its memory, a dropped one is
-    reused (same values as fresh arrays either way)."""
-    from dualkin.cayley import fast
+def test_kernels_are_cached_under_the_stamp_of_their_sources_and_announce_compiling(tmp_path):
+    """The entry points close over a hash of their file and of dualkin._jit (numba keys its
+    cache on it); compiling them (a fresh cache) prints the one-line notice on stderr."""
+    from dualkin import _jit
+    from dualkin._compiled import source_stamp
+    from dualkin.cayley import _fast_kernels as K
 
-    v1 = cayley_inverse_fast(poses, 3)
-    keep = (v1.real.copy(), v1.dual.copy())
-    other = _poses(N, seed=7)
-    for _ in range(3):
-        v2 = cayley_inverse_fast(other, 3)
-        assert np.array_equal(v1.real, keep[0]) and np.array_equal(v1.dual, keep[1])
-    assert _rel(v2, cayley_inverse(other, 3, 0)) <= CAYLEY_FAST_REFERENCE
-    held = len(fast._POOL.tracked())
-    del v2
-    v3 = cayley_inverse_fast(other, 3)  # dropped results' buffers come back: none new
-    assert len(fast._POOL.tracked()) == held
-    assert _rel(v3, cayley_inverse(other, 3, 0)) <= CAYLEY_FAST_REFERENCE
-    fast.set_pool_bytes(0)
-    try:
-        assert _rel(cayley_fast(v1, 3), cayley(v1, 3)) <= CAYLEY_FAST_REFERENCE
-    finally:
-        fast.set_pool_bytes(512 * 2**20)
-    with pytest.raises(ValueError, match="max_bytes"):
-        fast.set_pool_bytes(-1)
+    stamp = source_stamp(K.__file__, _jit.__file__)
+    for kernel in (K.cayley_forward, K.cayley_inverse_principal):
+        assert [c.cell_contents for c in kernel.py_func.__closure__] == [stamp]
+    code = ("import numpy as np; from dualkin.cayley.fast import cayley_inverse_arrays as f;"
+            " r = np.zeros((300, 4)); r[:, 0] = 1; f(r, np.zeros((300, 4)), 3)")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300, env=env)
+    assert out.returncode == 0, out.stderr
+    assert "dualkin: compiling Cayley-n kernels" in out.stderr
+
+
+def test_without_numba_the_reference_runs_with_one_warning(monkeypatch):
+    from dualkin import _compiled
+
+    monkeypatch.setattr(_compiled, "_FOUND", False)
+    monkeypatch.setattr(_compiled, "_WARNED", False)
+    q = _poses(2 * MIN_BATCH, seed=5)
+    with pytest.warns(RuntimeWarning, match="dualkin.cayley.fast: numba cannot be imported"):
+        v = cayley_inverse_fast(q, 3)
+    assert _rel(v, cayley_inverse(q, 3, 0)) == 0.0
+    assert _rel(cayley_fast(v, 3), cayley(v, 3)) == 0.0
 
 
 def test_unit_check_inside_the_kernel_names_the_first_pose_off(poses):

@@ -343,7 +343,8 @@ def test_batch_shapes(shape, rng, always_kernel):
 
 
 @pytest.mark.parametrize("k", [1, 2, 63, 64, 65, 127, 129, 1000])
-def test_sizes_around_the_block_and_threads_agree_bitwise(k, rng, always_kernel):
+def test_sizes_around_the_block_and_threads_agree_bitwise(k, rng, always_kernel, monkeypatch):
+    monkeypatch.setattr(fast, "_MIN_BLOCKS", 1)  # two threads from two blocks on
     v = principal_samples(rng, max(k, 40), 3)[:k]
     a = euler_samples(rng, max(k, 40))[:k]
     for threads in (1, 2):
@@ -354,20 +355,15 @@ def test_sizes_around_the_block_and_threads_agree_bitwise(k, rng, always_kernel)
     assert np.array_equal(one.real, two.real) and np.array_equal(one.dual, two.dual)
 
 
-def test_results_in_use_are_never_reused_by_the_pool(rng):
-    """Outputs come from a pool of dropped results: one still referenced keeps its values."""
-    v = principal_samples(rng, 20000, 3)
-    first = fast.dcay_fast(v, 3)
-    keep = first.real.copy(), first.dual.copy()
-    view = fast.dcay_inv_fast(v, 3).dual[::7]  # only a view of the second result is kept
-    kept_view = view.copy()
-    for _ in range(3):
-        fast.dcay_fast(DualVector(v.real * 0.5, v.dual), 3)
-        fast.dcay_inv_fast(DualVector(v.real * 0.5, v.dual), 3)
-    assert np.array_equal(first.real, keep[0]) and np.array_equal(first.dual, keep[1])
-    assert np.array_equal(view, kept_view)
-    with pytest.raises(ValueError, match="max_bytes"):
-        fast.set_pool_bytes(-1)
+def test_without_numba_the_reference_runs_with_one_warning(rng, monkeypatch):
+    from dualkin import _compiled
+
+    monkeypatch.setattr(_compiled, "_FOUND", False)
+    monkeypatch.setattr(_compiled, "_WARNED", False)
+    v = principal_samples(rng, 2 * fast.MIN_BATCH, 3)
+    with pytest.warns(RuntimeWarning, match="dualkin.kinematics.fast: numba cannot be imported"):
+        got = fast.dcay_inv_fast(v, 3)
+    assert errors(got, ref_dcay.dcay_inv(v, 3)).max() == 0.0
 
 
 def test_small_batches_use_the_reference_itself(rng):

@@ -26,6 +26,7 @@ import numpy as np
 
 from .. import _compiled, _threads
 from .data import BLOCK, empty_node_buffers
+from .result import KinematicsResult
 
 __all__ = ["BACKENDS", "PARALLEL_MIN", "forward_kinematics", "kernels", "resolve_backend",
            "run"]
@@ -72,48 +73,54 @@ _FIRST = set()
 
 
 def run(kernel, n: int, *args) -> list:
-    """Run a block kernel over n configurations: one thread below :data:`PARALLEL_MIN`."""
+    """Run a block kernel over n configurations: on the calling thread alone below
+    :data:`PARALLEL_MIN`, else shared by :func:`dualkin._threads.run_blocks`. Returns the
+    kernel's return values, one per thread."""
     nblocks = -(-n // BLOCK)
-    nthreads = 1 if n < PARALLEL_MIN else None
-    if kernel not in _FIRST:  # the first call in a process may compile (or load the cache)
+    if kernel not in _FIRST:  # the first call in a process compiles or loads the cache
         with _compiled.compiling("the kinematics kernels"):
-            out = _threads.run_blocks(kernel, nblocks, *args, nthreads=nthreads)
+            out = _threads.run_blocks(kernel, nblocks, *args, nthreads=1)
         _FIRST.add(kernel)
         return out
-    return _threads.run_blocks(kernel, nblocks, *args, nthreads=nthreads)
+    if n < PARALLEL_MIN:
+        return [kernel(0, nblocks, *args)]
+    return _threads.run_blocks(kernel, nblocks, *args)
 
 
 def _packed(dm):
     """The kernels' arrays of a model, made once and kept on it."""
     packed = dm.__dict__.get("_packed")
     if packed is None:
+        from .model import UNIT_BLOCK_TOLERANCE
+
         ints, reals = kernels().pack(dm)
         units = np.array([(s, n) for s, n, _, _ in dm.unit_blocks], dtype=np.int64)
-        packed = dm.__dict__["_packed"] = (ints, reals, units.reshape(-1, 2))
+        packed = dm.__dict__["_packed"] = (ints, reals, units.reshape(-1, 2),
+                                           UNIT_BLOCK_TOLERANCE)
     return packed
 
 
 def _rows(x, size: int):
     """x as a C-contiguous float64 ``(n, size)`` array when that needs no conversion, else None."""
-    if type(x) is np.ndarray and x.dtype is _F64 and x.ndim and x.shape[-1] == size \
-            and x.flags.c_contiguous:
-        return x.reshape(-1, size)
+    if type(x) is np.ndarray and x.dtype is _F64 and x.flags.c_contiguous and x.ndim \
+            and x.shape[-1] == size:
+        return x if x.ndim == 2 else x.reshape(-1, size)
     return None
 
 
 _NO_V = np.zeros((0, 0))
+_NO_SCRATCH = np.zeros(0)
 
 
 def forward_kinematics(dm, q, v=None, *, data=None, backend="auto", non_unit="warn"):
     """See :meth:`dualkin.bridge.DualModel.forward_kinematics`."""
-    from .result import KinematicsResult
-
     be = resolve_backend(backend)
-    if non_unit not in ("warn", "raise"):
+    if non_unit != "warn" and non_unit != "raise":
         raise ValueError(f"non_unit must be 'warn' or 'raise', got {non_unit!r}")
-    q2, v2 = _rows(q, dm.nq), None if v is None else _rows(v, dm.nv)
-    if q2 is not None and (v is None or (v2 is not None and v.shape[:-1] == q.shape[:-1])) \
-            and be == "numba":
+    q2 = _rows(q, dm.nq)
+    v2 = None if v is None else _rows(v, dm.nv)
+    if q2 is not None and be == "numba" and (v is None or (v2 is not None
+                                                           and v.shape[:-1] == q.shape[:-1])):
         batch = q.shape[:-1]  # the common case: nothing to convert, the kernel checks the rest
     else:
         qc = dm.check_configuration(q, non_unit) if be == "numpy" else _as_rows(dm, q, "q")
@@ -125,24 +132,26 @@ def forward_kinematics(dm, q, v=None, *, data=None, backend="auto", non_unit="wa
         v2 = None if vc is None else np.ascontiguousarray(vc.reshape(n, dm.nv))
     n = q2.shape[0]
     with_v = v2 is not None
+    scratch = _NO_SCRATCH
     if data is None:
         node_dq, node_tw = empty_node_buffers(dm.n_nodes, n, with_v)
         flags = np.zeros(-(-n // BLOCK), dtype=np.int8)
     else:
         data.check(dm, n, with_v)
-        node_dq, node_tw = data.node_placements, data.node_twists
-        flags = data.flags
+        node_dq, node_tw, flags = data.node_placements, data.node_twists, data.flags
+        if be == "numba":
+            scratch = data.__dict__.get("_scratch")
+            if scratch is None:  # (made on the first call with the compiled backend)
+                scratch = data._scratch = kernels().new_scratch(dm.n_nodes, dm.nq, dm.nv)
     if be == "numpy":
         dq, tw = _reference(dm, q2, v2)
         node_dq[1:, :, :n] = dq[1:]
         if with_v:
             node_tw[1:, :, :n] = tw[1:]
     elif n:
-        ints, reals, units = _packed(dm)
-        from .model import UNIT_BLOCK_TOLERANCE
-
-        seen = run(kernels().fk_blocks, n, q2, v2 if with_v else _NO_V, ints, reals, units,
-                   UNIT_BLOCK_TOLERANCE, node_dq, node_tw if with_v else node_dq, flags)
+        ints, reals, units, tol = _packed(dm)
+        seen = run(kernels().fk_blocks, n, q2, v2 if with_v else _NO_V, ints, reals, units, tol,
+                   node_dq, node_tw if with_v else node_dq, flags, scratch)
         if any(seen):
             _report(dm, q2, v2, batch, non_unit, flags, node_dq, node_tw)
     return KinematicsResult(dm, batch, q2, v2, node_dq, node_tw if with_v else None, be)

@@ -39,8 +39,8 @@ from .._compiled import source_stamp
 from .._jit import _FM, SINCOS_LIMIT, prefer_wide_vectors, sincos
 from . import joints
 
-__all__ = ["B", "INT_COLUMNS", "fk_blocks", "frame_blocks", "jacobian_blocks", "pack",
-           "twist_blocks"]
+__all__ = ["B", "INT_COLUMNS", "fk_blocks", "frame_blocks", "jacobian_blocks", "new_scratch",
+           "pack", "twist_blocks"]
 
 #: configurations per block: the rows of a node (8 + 6) for 256 configurations are 28 kB
 B = 256
@@ -310,20 +310,36 @@ def _twist_rows(W, op, oi, X, m):
         W[_u(ti + 5 * B + t)] = o[5] + X[_u(_S + 5 * B + t)]
 
 
+@njit(inline="always")
+def scratch_size(n_nodes, nq, nv):
+    """float64 words of :func:`fk_blocks`' scratch: W, q and v transposed (padded), X, F."""
+    return (n_nodes * _ROWS + nq + nv + 13 + 22 + 1) * B
+
+
+@njit(cache=True)
+def new_scratch(n_nodes, nq, nv):
+    """A scratch for :func:`fk_blocks`, set up once: node 0 (the universe) has the identity
+    placement and zero twist, the padding rows of q and v are zero."""
+    out = np.zeros(scratch_size(n_nodes, nq, nv))
+    out[:B] = 1.0
+    return out
+
+
 def _build(stamp: str):
     """The entry kernels, closing over the stamp of the sources they compile (numba's cache
     key includes the closure: a change in joints.py or _jit.py recompiles them)."""
 
     @njit(cache=True, nogil=True, **_OPTS)
-    def fk_blocks(b0, b1, q, v, ints, reals, units, unit_tol, out_dq, out_tw, flags):
+    def fk_blocks(b0, b1, q, v, ints, reals, units, unit_tol, out_dq, out_tw, flags, scratch):
         """Placements ``out_dq (n_nodes, 8, ≥n)`` and, if v has rows, LOCAL twists
         ``out_tw (n_nodes, 6, ≥n)`` of configurations ``q (n, nq)``, ``v (n, nv)``.
 
         ``units`` ``(k, 2)``: (start, length) of the unit blocks of q; ``unit_tol``: the
         tolerance of their norms; ``flags (nblocks,)``: see the module docstring. Returns
-        the union of the blocks' flags. A block's rows live in the scratch ``W`` (node i's
-        eight placement rows then six twist rows from ``i·14·B``), every row ``B`` apart,
-        and are copied out when the node is done.
+        the union of the blocks' flags. ``scratch``: :func:`new_scratch` (a DualData's),
+        or an empty array for one of the kernel's own. A block's rows live in its part
+        ``W`` (node i's eight placement rows then six twist rows from ``i·14·B``), every row
+        ``B`` apart, and are copied out when the node is done.
         """
         if stamp == "":
             return 0
@@ -336,13 +352,14 @@ def _build(stamp: str):
         cap = out_dq.shape[2]
         OD = out_dq.reshape(-1)
         OT = out_tw.reshape(-1)
-        W = np.zeros(nn * _ROWS * B)
-        for t in range(B):
-            W[t] = 1.0  # node 0, the universe: identity placement, zero twist
-        QT = np.zeros((nq + 7) * B)
-        VT = np.zeros((nv + 6) * B)
-        X = np.empty(22 * B)  # per node: coefficients (8 rows), A (8 rows), S(q) q̇ (6 rows)
-        F = np.empty(B)
+        size = scratch_size(nn, nq, nv)
+        if scratch.size < size:  # (a thread's part of a large call: a scratch of its own)
+            scratch = new_scratch(nn, nq, nv)
+        W = scratch[: nn * _ROWS * B]
+        QT = scratch[nn * _ROWS * B : (nn * _ROWS + nq + 7) * B]
+        VT = scratch[(nn * _ROWS + nq + 7) * B : (nn * _ROWS + nq + nv + 13) * B]
+        X = scratch[(nn * _ROWS + nq + nv + 13) * B : size - B]
+        F = scratch[size - B : size]
         for blk in range(b0, b1):
             a = blk * B
             m = min(B, n - a)

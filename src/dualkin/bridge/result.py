@@ -337,7 +337,7 @@ class KinematicsResult:
         else:
             from .engine import _packed
 
-            ints, reals, _ = _packed(dm)
+            ints, reals, _, _ = _packed(dm)
             J = np.empty((6, dm.nv_extended if extended else dm.nv, self._n))
             self._run("jacobian_blocks", self._q2, ints, reals, self._node_dq, nodes, express,
                       _CODES[ref], extended, J)

@@ -9,34 +9,36 @@
 
 Both take :class:`~dualkin.algebra.DualVector` / :class:`~dualkin.quaternion.DualQuaternion`
 of any batch shape, or raw arrays (``real``, ``dual``) via :func:`cayley_arrays` /
-:func:`cayley_inverse_arrays`, and return the same types. They run the kernels of
-:mod:`dualkin.cayley._fast_kernels` (blocks of 256 poses, vectorised sincos/atan2 from
-:mod:`dualkin._jit`, threads sharing the blocks) when numba is installed and the batch
-has at least :data:`MIN_BATCH` poses, else the reference functions. numba is never
+:func:`cayley_inverse_arrays`, and return the same types, in fresh arrays. They run the
+kernels of :mod:`dualkin.cayley._fast_kernels` (blocks of 256 poses, vectorised sincos/atan2
+from :mod:`dualkin._jit`, the blocks cut among threads by :func:`dualkin._threads.run_blocks`)
+when numba is installed and the batch has at least :data:`MIN_BATCH` poses, else the
+reference functions (without numba with a one-time ``RuntimeWarning``). numba is never
 imported by ``import dualkin`` (tests/test_fast_conversions.py checks ``sys.modules``).
 
 Agreement with the reference (tests/test_fast_conversions.py, 2·10⁴ poses including pure
 translations, pure rotations, near-identity and near-half-turn rotations, n = 1 … 8):
 coordinates ≤ 1e-14 scale-relative (measured ≤ 8e-16), poses ≤ 1e-14 relative to the size
 of the coordinates they come from (near a pole of the chart, n = 1 with |v| ~ 10³, the
-dual part is a difference of terms of that size in both codes). Inputs are
-checked like the reference (unit dual quaternions, finite vectors) unless ``check=False``.
+dual part is a difference of terms of that size in both codes; docs/maths.md §3.6). Inputs
+are checked like the reference (unit dual quaternions, finite vectors) unless
+``check=False``.
 
-Results come from a pool of dropped results' buffers (:class:`dualkin._buffers.BufferPool`,
-:func:`set_pool_bytes`), so that a new 10⁶-pose result does not pay the OS for fresh pages.
-
-Speed (``benchmarks/fk_kernel.py`` table 5, ``dualkin bench --cayley``; 10⁶ poses, n = 3,
-measured against SciPy's ``Rotation.from_mrp``/``as_mrp`` on 10⁶ rotations in the same
-run): inverse 13.6–14.5 vs 9.1–9.8 ms, forward 16.3–16.9 vs 34 ms.
+Speed (``dualkin bench --cayley``; 10⁶ poses, n = 3, 2 threads, two runs): inverse
+(unchecked) 11.3–11.9 ms against 6.2–6.5 ms for SciPy's ``Rotation.as_mrp`` of 10⁶
+rotations in the same run, forward 12.1–21.0 ms against 11.7–13.6 ms for ``from_mrp`` (the
+upper figure pays the page faults of a fresh 64 MB result).
 """
 
 from __future__ import annotations
 
+import contextlib
 from fractions import Fraction
+from functools import lru_cache
 
 import numpy as np
 
-from .._buffers import BufferPool, aligned_empty
+from .. import _compiled
 from ..algebra import DualVector
 from ..quaternion import DualQuaternion
 from .polynomials import check_order
@@ -47,33 +49,28 @@ __all__ = [
     "cayley_fast",
     "cayley_inverse_arrays",
     "cayley_inverse_fast",
-    "set_pool_bytes",
 ]
 
 #: below this many poses the reference functions are used (kernel start-up dominates)
 MIN_BATCH = 256
 
-#: dropped results' buffers (arrays below 64 kB are not pooled): a fresh (10⁶, 4) result
-#: is 32 MB of new pages, which the OS faults in and zeroes (forward Cayley-3 of 10⁶ poses:
-#: 20 ms fresh, 16 ms pooled, measured)
-_POOL = BufferPool(max_bytes=512 * 2**20, min_bytes=2**16)
+#: blocks (of 256 poses) a thread gets at least: handing a range to a pool thread costs
+#: ≈ 100 µs here, so 2 threads pay from ≈ 2.5·10⁴ poses (measured, docs/performance.md §4)
+_MIN_BLOCKS = 48
+
+_CALLED: set = set()  # kernels called once in this process (the first goes via `compiling`)
 
 
-def set_pool_bytes(max_bytes: int) -> None:
-    """Memory the pool of dropped result arrays may keep (default 512 MB; 0 turns it off)."""
-    _POOL.set_max_bytes(max_bytes)
+def _use_kernels(N: int) -> bool:
+    if N < MIN_BATCH:
+        return False
+    if not _compiled.numba_available():
+        _compiled.warn_numpy_fallback("dualkin.cayley.fast")
+        return False
+    return True
 
 
-def _empty(N: int, width: int) -> np.ndarray:
-    return aligned_empty((N, width), pad_last=False, pool=_POOL)
-
-
-def _numba_ok() -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec("numba") is not None
-
-
+@lru_cache(maxsize=64)
 def _g_series(n: int) -> np.ndarray:
     """Taylor coefficients in θ² of g(θ) = h'(θ)/sin θ, h = tan(θ/n)/sin θ (sympy-derived)."""
     N = Fraction(n)
@@ -86,26 +83,24 @@ def _g_series(n: int) -> np.ndarray:
     return np.array([float(x) for x in c])
 
 
-def _block() -> int:
+def _run(kernel, N: int, threads: int | None, *args):
+    """Run a block kernel over N poses (``kernel(b0, b1, *args, bad)``); returns ``bad``."""
+    from .._threads import run_blocks
     from ._fast_kernels import B
 
-    return B
-
-
-def _run_blocks(fn, args, n_items: int, threads: int | None):
-    """Run a block kernel ``fn(*args, bad, sync, wait)`` over n_items, sharing threads."""
-    from .. import _parallel
-    from ._fast_kernels import B
-
-    nb = (n_items + B - 1) // B
-    bad = np.zeros(max(nb, 1), dtype=np.int8)
-    sync = np.zeros(2, dtype=np.int64)
-    nt = _parallel.threads() if threads is None else int(threads)
-    if nt > 1 and nb >= 8:
-        _parallel.run_shared(fn, args + (bad, sync, False), args + (bad, sync, True), nt)
-    else:
-        fn(*args, bad, sync, True)
+    bad = np.zeros((N + B - 1) // B, dtype=np.int8)
+    first = kernel not in _CALLED
+    with _compiled.compiling("Cayley-n kernels") if first else contextlib.nullcontext():
+        run_blocks(kernel, bad.size, *args, bad, nthreads=threads, min_blocks=_MIN_BLOCKS)
+    _CALLED.add(kernel)
     return bad
+
+
+def _rows(bad: np.ndarray, N: int) -> np.ndarray:
+    """The poses of the flagged blocks."""
+    from ._fast_kernels import B
+
+    return np.flatnonzero(np.repeat(bad, B)[:N])
 
 
 def cayley_arrays(real, dual, n: int, *, threads: int | None = None):
@@ -121,20 +116,20 @@ def cayley_arrays(real, dual, n: int, *, threads: int | None = None):
     a = np.ascontiguousarray(np.broadcast_to(real, batch + (3,)).reshape(-1, 3))
     a0 = np.ascontiguousarray(np.broadcast_to(dual, batch + (3,)).reshape(-1, 3))
     N = a.shape[0]
-    if N < MIN_BATCH or not _numba_ok():
+    if not _use_kernels(N):
         from .transforms import cayley
 
         q = cayley(DualVector(a, a0), n)
         return q.real.reshape(batch + (4,)), q.dual.reshape(batch + (4,))
     from ._fast_kernels import cayley_forward
 
-    out_r = _empty(N, 4)
-    out_d = _empty(N, 4)
-    bad = _run_blocks(cayley_forward, (a, a0, n, out_r, out_d), N, threads)
+    out_r = np.empty((N, 4))
+    out_d = np.empty((N, 4))
+    bad = _run(cayley_forward, N, threads, a, a0, n, out_r, out_d)
     if bad.any():
         from .transforms import cayley
 
-        rows = np.flatnonzero(np.repeat(bad, _block())[:N])
+        rows = _rows(bad, N)
         q = cayley(DualVector(a[rows], a0[rows]), n)  # raises the reference's error
         out_r[rows], out_d[rows] = q.real, q.dual
     return out_r.reshape(batch + (4,)), out_d.reshape(batch + (4,))
@@ -163,7 +158,7 @@ def cayley_inverse_arrays(real, dual, n: int, *, check: bool = True,
     qr = np.ascontiguousarray(np.broadcast_to(real, batch + (4,)).reshape(-1, 4))
     qd = np.ascontiguousarray(np.broadcast_to(dual, batch + (4,)).reshape(-1, 4))
     N = qr.shape[0]
-    if N < MIN_BATCH or not _numba_ok():
+    if not _use_kernels(N):
         from ..quaternion import check_unit
         from .transforms import cayley_inverse
 
@@ -175,12 +170,12 @@ def cayley_inverse_arrays(real, dual, n: int, *, check: bool = True,
     from ..quaternion.dual_quaternion import UNIT_TOLERANCE
     from ._fast_kernels import cayley_inverse_principal
 
-    out_r = _empty(N, 3)
-    out_d = _empty(N, 3)
+    out_r = np.empty((N, 3))
+    out_d = np.empty((N, 3))
     # the kernel flags defects from just below the tolerance: check_unit then decides
     tol = UNIT_TOLERANCE * (1.0 - 1e-6) if check else -1.0
-    bad = _run_blocks(cayley_inverse_principal,
-                      (qr, qd, n, _g_series(n), tol, out_r, out_d), N, threads)
+    bad = _run(cayley_inverse_principal, N, threads, qr, qd, n, _g_series(n), tol, out_r,
+               out_d)
     if check and (bad & 2).any():
         from ..quaternion import check_unit
 
@@ -188,7 +183,7 @@ def cayley_inverse_arrays(real, dual, n: int, *, check: bool = True,
     if (bad & 1).any():
         from .transforms import cayley_inverse
 
-        rows = np.flatnonzero(np.repeat(bad & 1, _block())[:N])
+        rows = _rows(bad & 1, N)
         v = cayley_inverse(DualQuaternion(qr[rows], qd[rows]), n, 0)  # raises like the reference
         out_r[rows], out_d[rows] = v.real, v.dual
     return out_r.reshape(batch + (3,)), out_d.reshape(batch + (3,))

@@ -1,40 +1,38 @@
 """numba kernel of :mod:`dualkin.kinematics.fast` (imports numba: loaded lazily by that module).
 
-One kernel, :func:`tangent_blocks`, evaluates any of the four axial tangent operators
-T = a I + b ṽ + c **v**⊗**v** (dcay_n, dcay_n⁻¹, dexp, dexp⁻¹; ``sign`` = −1 for the
-transpose) of a batch of dual vectors, and either writes T (18 reals per pose) or applies it
-to a batch of dual vectors **x** (6 reals per pose).
+One block kernel, :func:`tangent_blocks` ``(b0, b1, …)`` for
+:func:`dualkin._threads.run_blocks`, evaluates any of the four axial tangent operators
+T = a I + b ṽ + c **v**⊗**v** (dcay_n Eq. 88, dcay_n⁻¹ Eq. 89, dexp Eq. 82, dexp⁻¹ Eq. 84;
+``sign`` = −1 for the transpose) of blocks ``b0 … b1 − 1`` of :data:`B` = 64 poses, and
+either writes T (18 reals per pose) or applies it to dual vectors **x** (6 reals per pose).
+It is built by :func:`_build`, closing over a stamp of this file and of :mod:`dualkin._jit`
+(numba's cache key, :mod:`dualkin._compiled`).
 
-How it runs: blocks of :data:`B` = 64 poses are claimed from an atomic counter, so that
-several threads share one call (``dualkin._parallel.run_shared``). A block lives in one
-scratch array W of structure-of-arrays rows (batch innermost, rows at constant offsets);
-every compute loop runs over the whole block — the last block's unused lanes hold v = 0 —
-so that its trip count and row offsets are constants and LLVM vectorises it (512-bit; with
-the runtime trip count of the last block it could not rule out overlapping rows). T or
-T**x** is computed into SoA rows too and then copied into the ``(N, 9)`` / ``(N, 3)``
-outputs — computing straight into the strided output rows was 2× slower (measured) — a
-full block with non-temporal cache-line stores (:func:`_stream_rows`). Trig is
-the branch-free ``sincos`` of :mod:`dualkin._jit` and the arctan :func:`_atan` below.
+A block lives in one scratch array W of structure-of-arrays rows (batch innermost, rows at
+constant offsets); every compute loop runs over the whole block — the last block's unused
+lanes hold v = 0 — so that its trip count and row offsets are constants and LLVM vectorises
+it. T or T**x** is computed into SoA rows and then copied into the ``(N, 9)`` / ``(N, 3)``
+outputs (computing straight into the strided output rows was 2× slower, docs/performance.md).
 
-Accuracy: the arithmetic follows the numpy reference (:mod:`dualkin.kinematics.dcay`,
-:mod:`~dualkin.kinematics.dexp`, :mod:`~dualkin.kinematics.polynomials`,
-:mod:`dualkin.algebra.even`) formula by formula, with its branch points (the exact
-polynomials r_n, s_n below Y = min(0.1, 1/n), the Taylor series of the even functions below
-θ² = 1), and it is compiled *without* ``fastmath`` contraction, because the reference's
-roundings matter where it is ill-conditioned: the polynomial r_50 at Y ≈ 1/50 loses four
-digits, and Horner steps fused into FMAs moved the result by 10⁻¹²; Y = **v**·**v** is summed
-as numpy's einsum sums three products, (x² + z²) + y² (:func:`_dot3`), so that θ = √Y is
-the reference's to the bit and φ = arctan|v| — whose rounding n multiplies in nφ — is for
-all but ≈ 0.5 % of the poses. (numba gives a callee its caller's fastmath flags, so a
-no-contract helper cannot be called from a contracting kernel.) Where a divisor repeats, the
-kernel multiplies by its reciprocal (≤ 1 ulp from the reference's quotient, never in a
-cancelling numerator). Explicit :func:`~dualkin._jit.fma` calls remain where an exact
-residual is wanted (:func:`_atan`, the sincos range reduction).
+Accuracy (docs/maths.md §1.8, §3): the arithmetic follows the numpy reference
+(:mod:`dualkin.kinematics.dcay`, :mod:`~dualkin.kinematics.dexp`,
+:mod:`~dualkin.kinematics.polynomials`, :mod:`dualkin.algebra.even`) formula by formula,
+with its branch points (the exact polynomials r_n, s_n below Y = min(0.1, 1/n), the Taylor
+series of the even functions below θ² = 1), compiled *without* ``fastmath`` contraction:
+where the reference is ill-conditioned its roundings matter (r_50 at Y ≈ 1/50 loses four
+digits; Horner steps fused into FMAs moved it by 10⁻¹²). Y = **v**·**v** is summed as
+numpy's einsum sums, (x² + z²) + y² (:func:`_dot3`), so that θ = √Y is the reference's to
+the bit and φ = arctan|v| — whose rounding n multiplies in nφ — is for all but ≈ 0.5 % of
+the poses. (numba gives a callee its caller's fastmath flags, so a no-contract helper cannot
+be called from a contracting kernel.) A repeated divisor is applied as a reciprocal (≤ 1 ulp
+from the reference's quotient, never in a cancelling numerator); explicit
+:func:`~dualkin._jit.fma` calls remain where an exact residual is wanted.
 
-``bad[block] = 1`` marks a block that has a pose the kernel does not decide itself: within
-a tolerance ``tol`` of the reference's singular set (when ``check``), or with an angle where
-the kernel's sincos is not trusted (beyond ``SINCOS_LIMIT``, infinite or NaN); the caller
-recomputes those poses with the reference, which raises its own error where it does.
+``bad[blk] = 1`` (written by the one thread that computes block ``blk``) marks a block with
+a pose the kernel does not decide itself: within ``tol`` of the reference's singular set
+(when ``check``), or with an angle where the kernel's sincos is not trusted (beyond
+``SINCOS_LIMIT``, infinite or NaN); the caller recomputes those poses with the reference,
+which raises its own error where it does.
 """
 
 from __future__ import annotations
@@ -42,16 +40,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._jit import (
-    ATAN_COEFFICIENTS,
-    SINCOS_LIMIT,
-    fma,
-    prefer_wide_vectors,
-    sincos,
-    store_fence,
-    stream_store8,
-)
-from .._jit import atomic_add as _atomic_add
+from .. import _jit
+from .._compiled import source_stamp
+from .._jit import ATAN_COEFFICIENTS, SINCOS_LIMIT, fma, prefer_wide_vectors, sincos
 
 #: poses per block
 B = 64
@@ -129,7 +120,6 @@ def _mul_add(a, b, c):
     return a * b + c
 
 
-
 # rows of the per-block scratch W (each B long): the inputs, the coefficients, work
 _VX, _VY, _VZ, _VU, _VV, _VW = 0, 1, 2, 3, 4, 5  # v = (x, y, z) + ε(u, v, w)
 _XP, _XQ, _XR, _XPD, _XQD, _XRD = 6, 7, 8, 9, 10, 11  # x (apply mode)
@@ -143,89 +133,13 @@ _O = 37  # 18 output rows (tensor: real 3×3 then dual 3×3, row-major; apply: 3
 _ROWS = 55
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def tangent_blocks(kind, n, sign, check, tol, rc, sc, ec, series_below, vr, vd, xr, xd,
-                   out_r, out_d, stream, bad, sync, wait):
-    """The operator ``kind`` of the coordinates ``vr + ε vd`` ``(N, 3)``, as tensors or applied.
-
-    Args:
-        kind: :data:`DCAY`, :data:`DCAY_INV`, :data:`DEXP` or :data:`DEXP_INV`.
-        n: the Cayley order (ignored by dexp).
-        sign: +1.0, or −1.0 for the transpose (the body operator).
-        check: flag poses near the reference's singular set (dcay_n⁻¹: q_n = 0, with the
-            chart-margin rule of ``dcay_inv_kernel`` in apply mode; dexp⁻¹: θ = 2kπ).
-        tol: the flagging tolerance (wider than the reference's own, see the caller).
-        rc, sc: ascending coefficients of r_n and s_n (float64, Cayley kinds).
-        ec: (6, T) Taylor coefficients (value, derivative) of the even functions — dexp:
-            sinc, c₁, c₂; dexp⁻¹: c₃ — in ascending powers of θ².
-        series_below: θ² below which the series are used.
-        xr, xd: ``(N, 3)`` vectors to apply the operator to (apply mode), or ``(0, 3)``.
-        out_r, out_d: ``(N, 9)`` row-major tensors (tensor mode) or ``(N, 3)`` (apply mode),
-            C-contiguous.
-        stream: both outputs start on a 64-byte boundary: full blocks are written with
-            non-temporal stores (see :func:`_store_rows`).
-        bad, sync, wait: block flags, the work counters [next block, blocks done], and
-            whether to return only when every block is done (see module docstring).
-    """
-    prefer_wide_vectors()
-    N = vr.shape[0]
-    nb = (N + B - 1) // B
-    apply = xr.shape[0] > 0
-    cayley = kind == DCAY or kind == DCAY_INV
-    W = np.empty(_ROWS * B)
-    width = out_r.shape[1]
-    lines = np.empty(8 * width, dtype=np.int64)  # SoA offset of each element of 8 poses' rows
-    for k in range(8 * width):
-        lines[k] = (k % width) * B + k // width
-    while True:
-        blk = _atomic_add(sync, 0, 1)
-        if blk >= nb:
-            break
-        s0 = blk * B
-        m = min(B, N - s0)
-        if m < B:  # the last block: zero coordinates in the unused lanes (finite results)
-            for j in range(12):
-                for t in range(B):
-                    W[j * B + t] = 0.0
-        for t in range(m):
-            W[_VX * B + t] = vr[s0 + t, 0]
-            W[_VY * B + t] = vr[s0 + t, 1]
-            W[_VZ * B + t] = vr[s0 + t, 2]
-        for t in range(m):
-            W[_VU * B + t] = vd[s0 + t, 0]
-            W[_VV * B + t] = vd[s0 + t, 1]
-            W[_VW * B + t] = vd[s0 + t, 2]
-        if apply:
-            for t in range(m):
-                W[_XP * B + t] = xr[s0 + t, 0]
-                W[_XQ * B + t] = xr[s0 + t, 1]
-                W[_XR * B + t] = xr[s0 + t, 2]
-            for t in range(m):
-                W[_XPD * B + t] = xd[s0 + t, 0]
-                W[_XQD * B + t] = xd[s0 + t, 1]
-                W[_XRD * B + t] = xd[s0 + t, 2]
-        for t in range(B):
-            x, y, z = W[_VX * B + t], W[_VY * B + t], W[_VZ * B + t]
-            u, v, w = W[_VU * B + t], W[_VV * B + t], W[_VW * B + t]
-            W[_YR * B + t] = _dot3(x, y, z, x, y, z)
-            W[_YD * B + t] = 2.0 * _dot3(x, y, z, u, v, w)
-        if cayley:
-            badb = _cayley_coefficients(kind, n, check, tol, apply, rc, sc, W)
-        else:
-            badb = _exp_coefficients(kind, check, tol, ec, series_below, W)
-        if apply:
-            _apply_block(W, sign)
-        else:
-            _tensor_block(W, sign)
-        if stream and m == B:
-            _stream_rows(W, lines, width, out_r, out_d, s0)
-        else:
-            _copy_rows(W, width, m, out_r, out_d, s0)
-        bad[blk] = badb
-        _atomic_add(sync, 1, 1)
-    if wait:
-        while _atomic_add(sync, 1, 0) < nb:
-            pass
+@njit(cache=True, inline="always", error_model="numpy")
+def _load3(a, s0, m, W, row):
+    """W[(row + j)·B + t] = a[s0 + t, j] for j < 3, t < m (rows of the block's scratch)."""
+    for t in range(m):
+        W[row * B + t] = a[s0 + t, 0]
+        W[(row + 1) * B + t] = a[s0 + t, 1]
+        W[(row + 2) * B + t] = a[s0 + t, 2]
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -482,11 +396,8 @@ def _exp_coefficients(kind, check, tol, ec, series_below, W):
 @njit(cache=True, inline="always", error_model="numpy")
 def _tensor_block(W, sign):
     """W[_O …] ← T = a I + b ṽ + c **v**⊗**v** (b ← sign·b), real then dual, row-major 3×3,
-    summed as the reference's ``I*a + (~v)*b + v.outer(v)*c`` sums.
-
-    Into SoA rows (a vectorised loop), copied out by :func:`_copy_rows` /
-    :func:`_stream_rows`: 2× faster than computing into the strided rows of the outputs.
-    """
+    summed as the reference's ``I*a + (~v)*b + v.outer(v)*c`` sums (copied out by
+    :func:`_copy_rows`)."""
     for t in range(B):
         x, y, z = W[_VX * B + t], W[_VY * B + t], W[_VZ * B + t]
         u, v, w = W[_VU * B + t], W[_VV * B + t], W[_VW * B + t]
@@ -585,32 +496,67 @@ def _copy_rows(W, width, m, out_r, out_d, s0):
             out_d[i, 2] = W[(_O + 5) * B + t]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _stream_rows(W, lines, width, out_r, out_d, s0):
-    """:func:`_copy_rows` of a full block with non-temporal stores, one cache line at a time.
+def _build(stamp: str):
+    """The entry-point kernel, closing over ``stamp`` (its cache key, see the module)."""
 
-    A block's rows of ``out_r`` are B·width contiguous doubles starting on a 64-byte
-    boundary (B·width·8 is a multiple of 64, the array's start is aligned by the caller): 8
-    poses fill ``width`` lines exactly, element k of them being row k mod width of pose
-    k // width (``lines``). Each line is gathered from the SoA rows (in L1) and written with
-    :func:`dualkin._jit.stream_store8`, which does not read the line first — half the memory
-    traffic of ordinary stores to lines that are not cached. :func:`store_fence` makes the
-    lines visible before the block is counted as done.
-    """
-    base = width * s0
-    dual = width * B
-    for g in range(B // 8):
-        o = 8 * g
-        for ln in range(width):
-            k = 8 * ln
-            a0 = _O * B + o
-            stream_store8(out_r, base + width * o + k,
-                          W[a0 + lines[k]], W[a0 + lines[k + 1]], W[a0 + lines[k + 2]],
-                          W[a0 + lines[k + 3]], W[a0 + lines[k + 4]], W[a0 + lines[k + 5]],
-                          W[a0 + lines[k + 6]], W[a0 + lines[k + 7]])
-            a1 = a0 + dual
-            stream_store8(out_d, base + width * o + k,
-                          W[a1 + lines[k]], W[a1 + lines[k + 1]], W[a1 + lines[k + 2]],
-                          W[a1 + lines[k + 3]], W[a1 + lines[k + 4]], W[a1 + lines[k + 5]],
-                          W[a1 + lines[k + 6]], W[a1 + lines[k + 7]])
-    store_fence()
+    @njit(cache=True, nogil=True, error_model="numpy")
+    def tangent_blocks(b0, b1, kind, n, sign, check, tol, rc, sc, ec, series_below, vr, vd,
+                       xr, xd, out_r, out_d, bad):
+        """The operator ``kind`` of the coordinates ``vr + ε vd`` ``(N, 3)``, blocks b0 … b1 − 1.
+
+        Args:
+            kind: :data:`DCAY`, :data:`DCAY_INV`, :data:`DEXP` or :data:`DEXP_INV`.
+            n: the Cayley order (ignored by dexp).
+            sign: +1.0, or −1.0 for the transpose (the body operator).
+            check: flag poses near the reference's singular set (dcay_n⁻¹: q_n = 0, with the
+                chart-margin rule of ``dcay_inv_kernel`` in apply mode; dexp⁻¹: θ = 2kπ).
+            tol: the flagging tolerance (wider than the reference's own, see the caller).
+            rc, sc: ascending coefficients of r_n and s_n (float64, Cayley kinds).
+            ec: (6, T) Taylor coefficients (value, derivative) of the even functions — dexp:
+                sinc, c₁, c₂; dexp⁻¹: c₃ — in ascending powers of θ².
+            series_below: θ² below which the series are used.
+            xr, xd: ``(N, 3)`` vectors to apply the operator to (apply mode), or ``(0, 3)``.
+            out_r, out_d: ``(N, 9)`` row-major tensors (tensor mode) or ``(N, 3)`` (apply
+                mode), C-contiguous.
+            bad: ``(nblocks,)`` int8 block flags (see the module).
+        """
+        if stamp == "":
+            return
+        prefer_wide_vectors()
+        N = vr.shape[0]
+        apply = xr.shape[0] > 0
+        cayley = kind == DCAY or kind == DCAY_INV
+        W = np.empty(_ROWS * B)
+        width = out_r.shape[1]
+        for blk in range(b0, b1):
+            s0 = blk * B
+            m = min(B, N - s0)
+            if m < B:  # the last block: zero coordinates in the unused lanes (finite results)
+                for j in range(12):
+                    for t in range(B):
+                        W[j * B + t] = 0.0
+            _load3(vr, s0, m, W, _VX)
+            _load3(vd, s0, m, W, _VU)
+            if apply:
+                _load3(xr, s0, m, W, _XP)
+                _load3(xd, s0, m, W, _XPD)
+            for t in range(B):
+                x, y, z = W[_VX * B + t], W[_VY * B + t], W[_VZ * B + t]
+                u, v, w = W[_VU * B + t], W[_VV * B + t], W[_VW * B + t]
+                W[_YR * B + t] = _dot3(x, y, z, x, y, z)
+                W[_YD * B + t] = 2.0 * _dot3(x, y, z, u, v, w)
+            if cayley:
+                badb = _cayley_coefficients(kind, n, check, tol, apply, rc, sc, W)
+            else:
+                badb = _exp_coefficients(kind, check, tol, ec, series_below, W)
+            if apply:
+                _apply_block(W, sign)
+            else:
+                _tensor_block(W, sign)
+            _copy_rows(W, width, m, out_r, out_d, s0)
+            bad[blk] = badb
+
+    return tangent_blocks
+
+
+tangent_blocks = _build(source_stamp(__file__, _jit.__file__))

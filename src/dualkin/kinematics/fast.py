@@ -34,13 +34,13 @@ sincos) and those poses are recomputed by the reference itself, so the decision 
 message are the reference's. ``check=False`` skips the singular-set test (results there
 are infinite or NaN).
 
-Below :data:`MIN_BATCH` poses, without numba, or for Cayley orders n ≥ 516 (whose r_n,
-s_n coefficients overflow a float: the reference's own polynomial branch raises
-``OverflowError`` there), the reference functions run. numba is never imported by
-``import dualkin`` nor by importing this module (tests/test_fast_tangent.py checks
-``sys.modules``). Results are fresh arrays, taken from a pool of dropped results when one
-fits (:func:`set_pool_bytes`; a held result is never reused). The kernel, its blocks and its
-accuracy: :mod:`dualkin.kinematics._fast_kernels`.
+Below :data:`MIN_BATCH` poses, without numba (with a one-time ``RuntimeWarning``), or for
+Cayley orders n ≥ 516 (whose r_n, s_n coefficients overflow a float: the reference's own
+polynomial branch raises ``OverflowError`` there), the reference functions run. numba is
+never imported by ``import dualkin`` nor by importing this module
+(tests/test_fast_tangent.py checks ``sys.modules``). Results are fresh arrays. The kernel,
+its blocks and its accuracy: :mod:`dualkin.kinematics._fast_kernels`; the blocks are cut
+among threads by :func:`dualkin._threads.run_blocks`.
 
 Agreement with the reference (tests/test_fast_tangent.py, scale-relative per pose, real and
 dual parts): ≤ 4.2e-15 on principal-chart coordinates for n = 1 … 8 and 50 (≤ 1.7e-15 for
@@ -50,20 +50,22 @@ coordinates (nφ up to nπ/2) and 10⁻³ … 10⁻⁹ from q_n = 0 the differen
 the reference's own condition number κ: ≤ 1.1e-15·κ (raw 1.2e-14 for n ≤ 8, 1.8e-13 for
 n = 50).
 
-Speed (``benchmarks/tangent_fast.py``, :func:`tangent_rows`: 10⁶ poses, 2 threads, best of
-3 rounds interleaved with the reference in one run): 26–34 ns per pose against
-0.9–1.3 µs for the reference (29–49×); a Python loop of ``pin.Jexp6`` costs 0.72 µs a call.
+Speed (``dualkin bench --tangent``, :func:`tangent_rows`: 10⁶ poses, n = 3, 2 threads, best
+of 3 rounds interleaved with the reference, two runs): 28–33 ns per pose for the tensors,
+18–20 ns for the apply forms, against 0.51–0.99 µs for the reference (18–34×); a Python loop
+of ``pin.Jexp6`` costs 0.36–0.39 µs a call.
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import time
 from functools import lru_cache
 
 import numpy as np
 
-from .._buffers import BufferPool, aligned_empty
+from .. import _compiled
 from ..algebra import DualTensor, DualVector
 from ..algebra.even import half_cot_coefficient
 from ..cayley.polynomials import check_order
@@ -89,7 +91,6 @@ __all__ = [
     "dexp_inv_apply_fast",
     "dexp_inv_body_fast",
     "dexp_inv_fast",
-    "set_pool_bytes",
     "tangent_rows",
 ]
 
@@ -112,16 +113,16 @@ _TOL_DEXP_INV = 2e-12
 #: n above which nφ may leave the trusted range of the kernel's sincos (the reference runs)
 _MAX_ORDER = 2**38
 
+#: blocks (of 64 poses) a thread gets at least: handing a range to a pool thread costs
+#: ≈ 100 µs here, so 2 threads pay from ≈ 2.5·10⁴ poses (measured, docs/performance.md §4)
+_MIN_BLOCKS = 192
 
-def _numba_ok() -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec("numba") is not None
+_CALLED = False  # whether the kernel was called in this process (the first goes via `compiling`)
 
 
-def _require_dexp_vector(a, name: str = "a") -> DualVector:
+def _require_dexp_vector(a) -> DualVector:
     if not isinstance(a, DualVector):
-        raise TypeError(f"{name} must be a DualVector (dual Euler vector), got {type(a).__name__}")
+        raise TypeError(f"a must be a DualVector (dual Euler vector), got {type(a).__name__}")
     return a
 
 
@@ -202,26 +203,10 @@ def _flat(real, dual, batch):
     return r.reshape(-1, 3), d.reshape(-1, 3)
 
 
-#: the pool of dropped result buffers (:class:`dualkin._buffers.BufferPool`; arrays below
-#: 64 kB are not pooled). A fresh result of 10⁴ poses (1.4 MB) costs the OS a page fault and
-#: zeroing per page: 134 instead of 38 ns per pose for dcay on one thread, measured.
-_POOL = BufferPool(max_bytes=512 * 2**20, min_bytes=2**16)
-
-
-def set_pool_bytes(max_bytes: int) -> None:
-    """Memory the pool of dropped result arrays may keep (default 512 MB; 0 turns it off)."""
-    _POOL.set_max_bytes(max_bytes)
-
-
-def _aligned_empty(N: int, width: int) -> np.ndarray:
-    """An uninitialised C-contiguous ``(N, width)`` float64 array starting on a 64-byte
-    boundary (the kernel streams whole cache lines into it), from the pool."""
-    return aligned_empty((N, width), pad_last=False, pool=_POOL)
-
-
 def _run(kind, n, body, check, vr, vd, xr, xd, threads):
     """Run the kernel over flat ``(N, 3)`` arrays; returns (out_r, out_d, flagged rows)."""
-    from .. import _parallel
+    global _CALLED
+    from .._threads import run_blocks
     from . import _fast_kernels as K
 
     if kind in (_DCAY, _DCAY_INV):
@@ -234,26 +219,25 @@ def _run(kind, n, body, check, vr, vd, xr, xd, threads):
         tol = _TOL_DEXP_INV
     N = vr.shape[0]
     width = 3 if xr.shape[0] else 9
-    out_r = _aligned_empty(N, width)
-    out_d = _aligned_empty(N, width)
-    nb = (N + K.B - 1) // K.B
-    bad = np.zeros(max(nb, 1), dtype=np.int8)
-    sync = np.zeros(2, dtype=np.int64)
-    sign = -1.0 if body else 1.0
-    args = (kind, n, sign, bool(check and kind in (_DCAY_INV, _DEXP_INV)), tol, rc, sc, ec,
-            below, vr, vd, xr, xd, out_r, out_d, True, bad)
-    nt = _parallel.threads() if threads is None else int(threads)
-    if nt > 1 and nb >= 8:
-        _parallel.run_shared(K.tangent_blocks, args + (sync, False), args + (sync, True), nt)
-    else:
-        K.tangent_blocks(*args, sync, True)
+    out_r = np.empty((N, width))
+    out_d = np.empty((N, width))
+    bad = np.zeros((N + K.B - 1) // K.B, dtype=np.int8)
+    args = (kind, n, -1.0 if body else 1.0, bool(check and kind in (_DCAY_INV, _DEXP_INV)),
+            tol, rc, sc, ec, below, vr, vd, xr, xd, out_r, out_d, bad)
+    with contextlib.nullcontext() if _CALLED else _compiled.compiling("tangent-operator kernels"):
+        run_blocks(K.tangent_blocks, bad.size, *args, nthreads=threads, min_blocks=_MIN_BLOCKS)
+    _CALLED = True
     rows = np.flatnonzero(np.repeat(bad, K.B)[:N]) if bad.any() else None
     return out_r, out_d, rows
 
 
 def _use_kernel(N: int, n: int, cayley: bool) -> bool:
-    return (N >= MIN_BATCH and n <= _MAX_ORDER and _numba_ok()
-            and not (cayley and _cayley_data(n) is None))
+    if N < MIN_BATCH or n > _MAX_ORDER or (cayley and _cayley_data(n) is None):
+        return False
+    if not _compiled.numba_available():
+        _compiled.warn_numpy_fallback("dualkin.kinematics.fast")
+        return False
+    return True
 
 
 def _tensor(kind, v, n, body, check, threads) -> DualTensor:
@@ -294,7 +278,7 @@ def dcay_fast(v: DualVector, n: int, *, threads: int | None = None) -> DualTenso
     Args:
         v: Cayley-n coordinates, batch shape ``B``.
         n: the order, an integer ≥ 1.
-        threads: threads sharing the call (default :func:`dualkin._parallel.threads`).
+        threads: threads sharing the call (default :func:`dualkin._threads.threads`).
 
     Returns:
         DualTensor of batch shape ``B``.
@@ -401,25 +385,22 @@ OPERATORS = ("dcay", "dcay_body", "dcay_inv", "dcay_inv_body", "dexp", "dexp_bod
              "dexp_inv_body", "dcay_inv_apply", "dexp_inv_apply")
 
 
-def _contenders(name: str, v: DualVector, a: DualVector, x: DualVector, n: int):
+def _contenders(name: str, v: DualVector, a: DualVector, x: DualVector, n: int, threads):
     rc, re_ = _dcay_ref, _dexp_ref
-    fast = {
-        "dcay": lambda: dcay_fast(v, n), "dcay_body": lambda: dcay_body_fast(v, n),
-        "dcay_inv": lambda: dcay_inv_fast(v, n), "dcay_inv_body": lambda: dcay_inv_body_fast(v, n),
-        "dexp": lambda: dexp_fast(a), "dexp_body": lambda: dexp_body_fast(a),
-        "dexp_inv": lambda: dexp_inv_fast(a), "dexp_inv_body": lambda: dexp_inv_body_fast(a),
-        "dcay_inv_apply": lambda: dcay_inv_apply_fast(v, n, x),
-        "dexp_inv_apply": lambda: dexp_inv_apply_fast(a, x),
+    fast, ref, args = {
+        "dcay": (dcay_fast, rc.dcay, (v, n)),
+        "dcay_body": (dcay_body_fast, rc.dcay_body, (v, n)),
+        "dcay_inv": (dcay_inv_fast, rc.dcay_inv, (v, n)),
+        "dcay_inv_body": (dcay_inv_body_fast, rc.dcay_inv_body, (v, n)),
+        "dexp": (dexp_fast, re_.dexp, (a,)),
+        "dexp_body": (dexp_body_fast, re_.dexp_body, (a,)),
+        "dexp_inv": (dexp_inv_fast, re_.dexp_inv, (a,)),
+        "dexp_inv_body": (dexp_inv_body_fast, re_.dexp_inv_body, (a,)),
+        "dcay_inv_apply": (dcay_inv_apply_fast, rc.dcay_inv_apply, (v, n, x)),
+        "dexp_inv_apply": (dexp_inv_apply_fast, lambda a, x: re_.dexp_inv_axial(a).apply(x),
+                           (a, x)),
     }[name]
-    ref = {
-        "dcay": lambda: rc.dcay(v, n), "dcay_body": lambda: rc.dcay_body(v, n),
-        "dcay_inv": lambda: rc.dcay_inv(v, n), "dcay_inv_body": lambda: rc.dcay_inv_body(v, n),
-        "dexp": lambda: re_.dexp(a), "dexp_body": lambda: re_.dexp_body(a),
-        "dexp_inv": lambda: re_.dexp_inv(a), "dexp_inv_body": lambda: re_.dexp_inv_body(a),
-        "dcay_inv_apply": lambda: rc.dcay_inv_apply(v, n, x),
-        "dexp_inv_apply": lambda: re_.dexp_inv_axial(a).apply(x),
-    }[name]
-    return fast, ref
+    return (lambda: fast(*args, threads=threads)), (lambda: ref(*args))
 
 
 def _max_difference(got, ref) -> float:
@@ -448,10 +429,11 @@ def tangent_rows(n_poses: int = 10**6, rounds: int = 3, *, n: int = 3, operators
                  seed: int = 0, threads: int | None = None, peers=(), progress=None) -> list:
     """Per-pose time of each fast operator against its numpy reference, interleaved.
 
-    Every round runs, for each operator in turn, the fast function and the reference once
-    on the same ``n_poses`` inputs (:func:`tangent_samples`, order ``n`` for Cayley), plus
-    each peer; the best round of each is kept (a shared, noisy machine: PERF.md). The first
-    fast call of each operator (compilation or cache load) is made before the rounds.
+    Every round runs, for each operator in turn, the fast function (on ``threads``) and the
+    reference once on the same ``n_poses`` inputs (:func:`tangent_samples`, order ``n`` for
+    Cayley), plus each peer; the best round of each is kept (a shared, noisy machine:
+    docs/performance.md). The first fast call of each operator (compilation or cache load)
+    is made before the rounds.
 
     Args:
         peers: extra contenders timed in the same rounds, as dicts ``{"name": str, "fn":
@@ -466,36 +448,28 @@ def tangent_rows(n_poses: int = 10**6, rounds: int = 3, *, n: int = 3, operators
         ``max_difference`` (scale-relative, fast vs reference on these inputs), and for a
         peer ``peer``, ``peer_ns`` (per call), ``peer_ratio`` = peer / fast.
     """
-    from .. import _parallel
-
     v, a, x = tangent_samples(n_poses, n, seed)
-    saved = _parallel._nthreads
-    if threads is not None:
-        _parallel.set_threads(int(threads))
-    try:
-        pairs = {name: _contenders(name, v, a, x, n) for name in operators}
-        diffs = {}
+    pairs = {name: _contenders(name, v, a, x, n, threads) for name in operators}
+    diffs = {}
+    for name, (fast, ref) in pairs.items():
+        if progress:
+            progress(f"warm-up and agreement: {name}")
+        diffs[name] = _max_difference(fast(), ref())
+    best = {key: float("inf") for name in pairs for key in (name + ":fast", name + ":ref")}
+    best.update({"peer:" + p["name"]: float("inf") for p in peers})
+    for k in range(rounds):
+        if progress:
+            progress(f"round {k + 1}/{rounds}")
         for name, (fast, ref) in pairs.items():
-            if progress:
-                progress(f"warm-up and agreement: {name}")
-            diffs[name] = _max_difference(fast(), ref())
-        best = {key: float("inf") for name in pairs for key in (name + ":fast", name + ":ref")}
-        best.update({"peer:" + p["name"]: float("inf") for p in peers})
-        for k in range(rounds):
-            if progress:
-                progress(f"round {k + 1}/{rounds}")
-            for name, (fast, ref) in pairs.items():
-                for key, fn in ((name + ":fast", fast), (name + ":ref", ref)):
-                    t0 = time.perf_counter()
-                    fn()
-                    best[key] = min(best[key], time.perf_counter() - t0)
-            for p in peers:
+            for key, fn in ((name + ":fast", fast), (name + ":ref", ref)):
                 t0 = time.perf_counter()
-                p["fn"]()
-                best["peer:" + p["name"]] = min(best["peer:" + p["name"]],
-                                                (time.perf_counter() - t0) / p["calls"])
-    finally:
-        _parallel.set_threads(saved)
+                fn()
+                best[key] = min(best[key], time.perf_counter() - t0)
+        for p in peers:
+            t0 = time.perf_counter()
+            p["fn"]()
+            best["peer:" + p["name"]] = min(best["peer:" + p["name"]],
+                                            (time.perf_counter() - t0) / p["calls"])
     rows = []
     for name in pairs:
         f = 1e9 * best[name + ":fast"] / n_poses
