@@ -14,7 +14,7 @@ settings.register_profile(
 settings.register_profile("dev", max_examples=25, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
-#: the batch shapes every generic test runs over (DESIGN.md)
+#: the batch shapes every generic test runs over (docs/design.md)
 BATCH_SHAPES = [(), (1,), (3, 1, 2)]
 
 

@@ -153,7 +153,7 @@ def test_forward_small_and_zero_arguments(rng):
 
 @pytest.mark.parametrize("n", ORDERS)
 def test_pure_translations_are_exact(rng, n):
-    """Re v = 0: cay_{n/2}(ε v⁰) = 1 + ε n v⁰ and R = I + 2n ε ṽ⁰ (MATH.md §3.1)."""
+    """Re v = 0: cay_{n/2}(ε v⁰) = 1 + ε n v⁰ and R = I + 2n ε ṽ⁰ (docs/maths.md §3.1)."""
     v0 = rng.normal(size=(20, 3)) * 3.0
     v = DualVector(np.zeros((20, 3)), v0)
     q = dc.cayley(v, n)
@@ -326,7 +326,7 @@ def test_principal_branch_of_pure_translations_is_exact(n):
 def test_shadows_of_pure_translations_are_the_smallest_family_member(n):
     """Re α = 0: v_k = tan(kπ/n) u + ε (d/2n) sec²(kπ/n) u, u = p/‖p‖ (u⁰ = 0); identity: e_z.
 
-    Every member tan((εd + 2kπ)/2n)(u + εu⁰), u⁰ ⊥ u, is a valid coordinate (MATH.md §4.2).
+    Every member tan((εd + 2kπ)/2n)(u + εu⁰), u⁰ ⊥ u, is a valid coordinate (docs/errata.md (statements that need a qualification)).
     """
     p = np.array([[1.0, 2.0, 3.0], [0.0, 0.0, 0.0]])
     q = DualQuaternion.from_rotation_translation(np.tile([1.0, 0, 0, 0], (2, 1)), p)

@@ -9,7 +9,6 @@ from tolerances import KERNEL_REFERENCE
 pytest.importorskip("pinocchio")
 
 from dualkin.bridge.chunked import default_chunk_size, forward_kinematics_chunked  # noqa: E402
-from dualkin.bridge.fk import forward_kinematics as reference  # noqa: E402
 from dualkin.bridge.model import DualModel  # noqa: E402
 from dualkin.robots import load, random_configurations, random_velocities  # noqa: E402
 
@@ -20,20 +19,25 @@ BACKENDS = ["numpy"] + (["numba"] if __import__("importlib").util.find_spec("num
 def panda():
     model = load("panda", geometry=False).model
     dm = DualModel(model, "panda")
-    if "numba" in BACKENDS:
-        from dualkin.bridge.fast import warm_up
-
-        warm_up()
     return model, dm
 
 
+def reference(dm, Q, V=None):
+    """The numpy reference backend on the whole batch at once."""
+    return dm.forward_kinematics(Q, V, backend="numpy")
+
+
 def _ref_arrays(dm, Q, V):
+    """(joint placements, joint twists, frame placements, frame twists) ``(N, k, 8 or 6)``
+    of the reference, in the chunked driver's layout."""
     r = reference(dm, Q, V)
+    n = len(Q)
+    frame_dq, frame_tw = r._frame_rows(True)
     return (
-        np.moveaxis(r._node_dq[dm.joint_node], -1, 0),
-        np.moveaxis(r._node_twist[dm.joint_node], -1, 0),
-        np.moveaxis(r._frame_rows(), -1, 0),
-        np.moveaxis(r._frame_twist_ref_rows("local"), -1, 0),
+        np.moveaxis(r._node_dq[dm.joint_node][..., :n], -1, 0),
+        np.moveaxis(r._node_tw[dm.joint_node][..., :n], -1, 0),
+        np.moveaxis(frame_dq[..., :n], -1, 0),
+        np.moveaxis(frame_tw[..., :n], -1, 0),
     )
 
 
@@ -159,7 +163,7 @@ def test_chunks_report_bad_entries_and_normalise_unit_blocks(backend):
     assert len(record) == 1
     good = Q.copy()
     good[450, start : start + 4] = bad[450, start : start + 4] / 1.5
-    J = np.moveaxis(reference(dm, good)._node_dq[dm.joint_node], -1, 0)
+    J = np.moveaxis(reference(dm, good)._node_dq[dm.joint_node][..., : len(good)], -1, 0)
     assert np.max(np.abs(res.joint_placements - J)) <= KERNEL_REFERENCE * max(1.0, np.abs(J).max())
     with pytest.raises(NonUnitConfigurationError, match=r"configurations 256…511 .*"
                                                         r"batch index \(194,\).*non_unit='raise'"):
@@ -171,39 +175,32 @@ def test_chunks_report_bad_entries_and_normalise_unit_blocks(backend):
             forward_kinematics_chunked(dm, bad, chunk_size=256, backend=backend)
 
 
-@pytest.mark.skipif("numba" not in BACKENDS, reason="needs numba")
-def test_small_chunk_buffers_are_kept_between_runs_and_never_shared(panda):
-    """The kernel's buffers of a small run are kept for the next run of that shape, taken
-    out while a run uses them (a run inside another's callback gets its own), and not
-    kept after a run whose callback saw them."""
-    from dualkin.bridge import chunked
-
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_runs_inside_a_reduce_callback_and_after_each_other_are_independent(panda, backend):
+    """A run started inside another run's ``reduce`` callback, and consecutive runs of
+    one shape, each give their own configurations' results: no run overwrites another's
+    buffers while that one is still being read."""
     model, dm = panda
     Q = random_configurations(model, 900, rng=7)
     J = _ref_arrays(dm, Q, random_velocities(model, 900, rng=8))[0]
-    key = (300, False, False)
+    scale = max(1.0, np.abs(J).max())
 
     def right(res, rows):
-        assert np.max(np.abs(res.joint_placements - J[rows])) <= KERNEL_REFERENCE * max(
-            1.0, np.abs(J).max())
+        assert np.max(np.abs(res.joint_placements - J[rows])) <= KERNEL_REFERENCE * scale
 
-    chunked._KEPT.pop(id(dm), None)
-    right(forward_kinematics_chunked(dm, Q[:300], backend="numba"), slice(0, 300))
-    (kept,) = chunked._KEPT[id(dm)][key]
-    right(forward_kinematics_chunked(dm, Q[300:600], backend="numba"), slice(300, 600))
-    assert chunked._KEPT[id(dm)][key] == [kept] and chunked._KEPT[id(dm)][key][0] is kept
+    right(forward_kinematics_chunked(dm, Q[:300], backend=backend), slice(0, 300))
+    right(forward_kinematics_chunked(dm, Q[300:600], backend=backend), slice(300, 600))
 
     inner = []
 
     def reduce(result, a, b):
-        assert not chunked._KEPT[id(dm)][key]  # taken by this (outer) run
-        inner.append(forward_kinematics_chunked(dm, Q[600:900], backend="numba"))
-        return np.moveaxis(result._node_dq[dm.joint_node], -1, 0).copy()
+        before = np.moveaxis(result._node_dq[dm.joint_node][..., : b - a], -1, 0).copy()
+        inner.append(forward_kinematics_chunked(dm, Q[600:900], backend=backend))
+        after = np.moveaxis(result._node_dq[dm.joint_node][..., : b - a], -1, 0).copy()
+        assert np.array_equal(after, before)  # the inner run left this chunk's buffers alone
+        return after
 
-    outer = forward_kinematics_chunked(dm, Q[:300], reduce=reduce, backend="numba")
+    outer = forward_kinematics_chunked(dm, Q[:300], reduce=reduce, backend=backend)
     right(inner[0], slice(600, 900))
-    assert np.max(np.abs(outer.reduced[0] - J[:300])) <= KERNEL_REFERENCE * max(
-        1.0, np.abs(J).max())
+    assert np.max(np.abs(outer.reduced[0] - J[:300])) <= KERNEL_REFERENCE * scale
     right(outer, slice(0, 300))
-    (after,) = chunked._KEPT[id(dm)][key]  # the inner run's, not the outer's
-    assert after is not kept

@@ -111,10 +111,10 @@ def test_validate_rows_and_json(capsys, tmp_path):
 
 
 def test_validate_exit_code_1_on_failure(capsys, monkeypatch):
-    from dualkin.bridge import fk
+    from dualkin.bridge import result
 
-    real = fk.Twists.vector6
-    monkeypatch.setattr(fk.Twists, "vector6", lambda self: real(self) * (1 + 1e-6))
+    real = result.Twists.vector6
+    monkeypatch.setattr(result.Twists, "vector6", lambda self: real(self) * (1 + 1e-6))
     code, out, err = run(capsys, "validate", "ur5", "--samples", "3", "--no-jacobians")
     assert code == 1
     assert "FAIL" in out

@@ -11,9 +11,13 @@ da = pytest.importorskip("dask.array")
 distributed = pytest.importorskip("dask.distributed")
 
 from dualkin.bridge.distributed import forward_kinematics_dask  # noqa: E402
-from dualkin.bridge.fk import forward_kinematics as reference  # noqa: E402
 from dualkin.bridge.model import DualModel  # noqa: E402
 from dualkin.robots import load, random_configurations, random_velocities  # noqa: E402
+
+
+def reference(dm, Q, V=None):
+    """The numpy reference backend on the whole batch at once."""
+    return dm.forward_kinematics(Q, V, backend="numpy")
 
 
 @pytest.fixture(scope="module")
@@ -36,11 +40,13 @@ def test_map_blocks_on_local_cluster_matches_reference(cluster):
     assert lazy.joint_placements.numblocks[0] == 5
     out = lazy.compute()  # on the cluster (the Client is the default scheduler)
     r = reference(dm, Q, V)
+    n = len(Q)
+    frame_dq, frame_tw = r._frame_rows(True)
     refs = {
-        "joint_placements": np.moveaxis(r._node_dq[dm.joint_node], -1, 0),
-        "joint_twists": np.moveaxis(r._node_twist[dm.joint_node], -1, 0),
-        "frame_placements": np.moveaxis(r._frame_rows()[[dm.nframes - 1]], -1, 0),
-        "frame_twists": np.moveaxis(r._frame_twist_ref_rows("local")[[dm.nframes - 1]], -1, 0),
+        "joint_placements": np.moveaxis(r._node_dq[dm.joint_node][..., :n], -1, 0),
+        "joint_twists": np.moveaxis(r._node_tw[dm.joint_node][..., :n], -1, 0),
+        "frame_placements": np.moveaxis(frame_dq[[dm.nframes - 1]][..., :n], -1, 0),
+        "frame_twists": np.moveaxis(frame_tw[[dm.nframes - 1]][..., :n], -1, 0),
     }
     for key, ref in refs.items():
         assert out[key].shape == ref.shape
@@ -58,6 +64,7 @@ def test_numpy_input_and_errors(cluster):
     got = lazy.joint_placements.compute()[:, 0]
     ref = reference(dm, Q).placements[:, -1]
     assert np.max(np.abs(got[:, :4] - ref.real)) <= KERNEL_REFERENCE
+    assert np.max(np.abs(got[:, 4:] - ref.dual)) <= KERNEL_REFERENCE
     with pytest.raises(ValueError, match="shape"):
         forward_kinematics_dask(dm, da.zeros((10, 3)))
     with pytest.raises(ValueError, match="nothing"):

@@ -188,6 +188,26 @@ def test_backends_agree_on_every_validate_model(name, mimic):
     assert _close(fast.parent_placements.real, ref.parent_placements.real, KERNEL_REFERENCE_DERIVED)
 
 
+@pytest.mark.parametrize("n", [1, 2, 3, 7])
+def test_cayley_coordinates_of_results_in_place(n):
+    """The compiled conversion of a result's rows against the reference of the same poses."""
+    from dualkin.cayley import cayley, cayley_inverse
+
+    model, dm = _model("all_joints")
+    Q, V = _inputs(model, 3 * (BLOCK // 3 + 5), seed=n)  # more than a block, in 3 rows
+    res = dm.forward_kinematics(Q.reshape(3, -1, dm.nq), data=dm.create_data(len(Q) + 4))
+    got = res.placements.cayley(n, "auto")
+    ref = cayley_inverse(res.placements, n, 0)
+    assert got.batch_shape == res.placements.batch_shape
+    assert _close(got.real, ref.real, KERNEL_REFERENCE_DERIVED)
+    assert _close(got.dual, ref.dual, KERNEL_REFERENCE_DERIVED)
+    back = cayley(got, n)
+    assert np.all(np.abs(np.abs(np.sum(back.real * res.placements.real, -1)) - 1) < 1e-12)
+    frames = res.frame_placements.cayley(n)
+    assert _close(frames.real, cayley_inverse(res.frame_placements, n, 0).real,
+                  KERNEL_REFERENCE_DERIVED)
+
+
 # --- DualData ------------------------------------------------------------------------------
 def test_data_results_are_views_overwritten_by_the_next_call():
     model, dm = _model("panda")
@@ -408,7 +428,7 @@ def test_kernels_are_keyed_on_the_sources_they_compile(tmp_path):
 
     stamp = kernels.fk_blocks.py_func.__closure__[0].cell_contents
     assert stamp == _compiled.source_stamp(kernels.__file__, kernels.joints.__file__,
-                                           kernels._jit.__file__)
+                                           kernels._jit.__file__, kernels.cayley_kernels.__file__)
     a, b = tmp_path / "a.py", tmp_path / "b.py"
     a.write_text("x = 1\n")
     b.write_text("y = 2\n")

@@ -15,14 +15,18 @@ import pytest
 from tolerances import FK_BATCH, FK_FINITE_DIFFERENCE, FK_PLACEMENT, FK_VELOCITY
 
 import dualkin as dk
-from dualkin.bridge.fk import KinematicsResult, Placements, Twists, motion_subspace
+from dualkin.bridge import joints
 from dualkin.bridge.model import (
     DualModel,
     JointKind,
     NonUnitConfigurationError,
     NonUnitConfigurationWarning,
 )
+from dualkin.bridge.result import KinematicsResult, Placements, Twists
 from dualkin.robots import load, random_configurations, random_velocities
+
+#: the Pinocchio cross-checks run on both backends (the compiled kernels and the numpy judge)
+BACKENDS = ("numba", "numpy")
 
 REFS = (
     (pin.LOCAL, "local"),
@@ -86,7 +90,8 @@ def _pin_reference(model, Q, V):
         "mimic+mimic",
     ],
 )
-def test_placements_and_twists_match_pinocchio(models, name):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_placements_and_twists_match_pinocchio(models, name, backend):
     model = models[name]
     dm = DualModel(model, name)
     Q = np.concatenate(
@@ -96,7 +101,8 @@ def test_placements_and_twists_match_pinocchio(models, name):
         ]
     )
     V = random_velocities(model, 24, rng=3)
-    res = dm.forward_kinematics(Q, V)
+    res = dm.forward_kinematics(Q, V, backend=backend)
+    assert res.backend == backend
     ref = _pin_reference(model, Q, V)
     assert rel(res.placements.homogeneous(), np.array(ref["oMi"])) <= FK_PLACEMENT
     assert rel(res.parent_placements.homogeneous(), np.array(ref["liMi"])) <= FK_PLACEMENT
@@ -108,17 +114,42 @@ def test_placements_and_twists_match_pinocchio(models, name):
     assert np.array_equal(res.twists.real, res.joint_twists("local").real)
 
 
-def test_every_joint_type_matches_jdata(models):
-    """jdata.M == P⁻¹ liMi, jdata.S == our motion subspace, jdata.v == S v — every type."""
+def subspace_columns(dm, k, q):
+    """S of node k at one configuration q from the joint table: ``(6, nv_k)``, rows (ω; v).
+
+    Column m is ``joints.subspace_velocity`` with the m-th entry of the node's v set to 1
+    (a one-dof node's rate is its single entry).
+    """
+    kind, prm, i0 = int(dm.nodes_kind[k]), dm.nodes_params[k], int(dm.nodes_idx_q[k])
+    qs = [float(q[i0 + j]) if i0 + j < len(q) else 0.0 for j in range(3)]
+    cols = []
+    for m in range(int(dm.nodes_nv[k])):
+        e = np.zeros(6)
+        e[m] = 1.0
+        cols.append(joints.subspace_velocity(kind, prm, e[0], *qs, *e))
+    return np.array(cols, dtype=float).reshape(-1, 6).T
+
+
+def subspace_times_velocity(dm, k, q, v):
+    """S(q) q̇ of node k (ω; v) from the joint table, with the node's entries of v."""
+    kind, prm = int(dm.nodes_kind[k]), dm.nodes_params[k]
+    i0, j0 = int(dm.nodes_idx_q[k]), int(dm.nodes_idx_v[k])
+    qs = [float(q[i0 + j]) if i0 + j < len(q) else 0.0 for j in range(3)]
+    vs = [float(v[j0 + j]) if j0 + j < len(v) else 0.0 for j in range(6)]
+    return np.array(joints.subspace_velocity(kind, prm, vs[0], *qs, *vs), dtype=float)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_every_joint_type_matches_jdata(models, backend):
+    """jdata.M == P⁻¹ liMi, jdata.S == the joint table's S, jdata.v == S v — every type."""
     model = models["all_joints"]
     dm = DualModel(model)
     types = {model.joints[i].shortname() for i in range(1, model.njoints)}
     assert types == set(dk_types())
     Q = random_configurations(model, 6, rng=7, outside_limits=True)
     V = random_velocities(model, 6, rng=8)
-    res = dm.forward_kinematics(Q, V)
+    res = dm.forward_kinematics(Q, V, backend=backend)
     data = model.createData()
-    qT = np.ascontiguousarray(Q.T)
     checked = set()
     for s in range(len(Q)):
         pin.forwardKinematics(model, data, Q[s], V[s])
@@ -130,9 +161,14 @@ def test_every_joint_type_matches_jdata(models):
             nodes = np.flatnonzero(dm.nodes_joint == i)
             if len(nodes) == 1:  # the composite's S lives in its last sub-joint's frame
                 k = nodes[0]
-                S = motion_subspace(dm, k, qT, len(Q))[..., s]  # (6, nv), rows (ω; v)
+                qn = dm.check_configuration(Q[s])
+                S = subspace_columns(dm, k, qn)  # (6, nv), rows (ω; v)
                 S_pin = np.asarray(jd.S).reshape(6, -1)
                 assert rel(np.concatenate([S[3:], S[:3]]), S_pin) <= FK_VELOCITY, model.names[i]
+                Sv = subspace_times_velocity(dm, k, qn, V[s])
+                assert rel(np.concatenate([Sv[3:], Sv[:3]]), jd.v.vector) <= FK_VELOCITY, (
+                    model.names[i]
+                )
             checked.add(model.joints[i].shortname())
     assert checked == types
 
@@ -152,9 +188,9 @@ def _two_joint_model(jm, rng):
     return m
 
 
-def _compare(model, Q, V):
+def _compare(model, Q, V, backend="auto"):
     dm = DualModel(model)
-    res = dm.forward_kinematics(Q, V)
+    res = dm.forward_kinematics(Q, V, backend=backend)
     ref = _pin_reference(model, Q, V)
     assert rel(res.placements.homogeneous(), np.array(ref["oMi"])) <= FK_PLACEMENT
     assert rel(res.parent_placements.homogeneous(), np.array(ref["liMi"])) <= FK_PLACEMENT
@@ -184,15 +220,17 @@ def _compare(model, Q, V):
         "Translation",
     ],
 )
-def test_non_root_multi_dof_joints(make, rng):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_non_root_multi_dof_joints(make, backend, rng):
     """Each joint type below a moving parent: the generic actInv path of the recursion."""
     model = _two_joint_model(make(), rng)
     Q = random_configurations(model, 5, rng=rng)
     V = random_velocities(model, 5, rng=rng)
-    _compare(model, Q, V)
+    _compare(model, Q, V, backend)
 
 
-def test_nested_composite(rng):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_nested_composite(backend, rng):
     P = [pin.SE3(pin.exp3(rng.standard_normal(3)), rng.standard_normal(3)) for _ in range(5)]
     inner = pin.JointModelComposite(pin.JointModelPZ(), P[0])
     inner.addJoint(pin.JointModelSpherical(), P[1])
@@ -204,7 +242,7 @@ def test_nested_composite(rng):
     m.addJoint(j, outer, P[1], "composite")
     Q = random_configurations(m, 5, rng=rng)
     V = random_velocities(m, 5, rng=rng)
-    dm, _ = _compare(m, Q, V)
+    dm, _ = _compare(m, Q, V, backend)
     assert dm.n_nodes == 1 + 1 + 4  # universe, free-flyer, RY, PZ, Spherical, RUBZ
 
 
@@ -218,7 +256,8 @@ def test_nested_composite(rng):
     ],
     ids=["RUBZ", "HY", "PrismaticUnaligned", "RevoluteUnaligned"],
 )
-def test_mimic_variants(make, scaling, offset, rng):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_mimic_variants(make, scaling, offset, backend, rng):
     m = pin.Model()
     P = [pin.SE3(pin.exp3(rng.standard_normal(3)), rng.standard_normal(3)) for _ in range(3)]
     j1 = m.addJoint(0, pin.JointModelRX(), P[0], "base")
@@ -228,22 +267,23 @@ def test_mimic_variants(make, scaling, offset, rng):
     assert m.joints[3].shortname() == "JointModelMimic"
     Q = random_configurations(m, 6, rng=rng)
     V = random_velocities(m, 6, rng=rng)
-    dm, _ = _compare(m, Q, V)
+    dm, _ = _compare(m, Q, V, backend)
     assert dm.nodes_mimic[dm.joint_node[3]]
 
 
 @pytest.mark.parametrize(
     "theta", [0.0, np.pi, -np.pi, 2 * np.pi, -2 * np.pi, 3 * np.pi, 7.5, -1234.5]
 )
-def test_revolute_tan_quarter_angle_at_every_angle(theta):
-    """cos(θ/2), sin(θ/2) from tan(θ/4) — exact also at the pole θ = 2π (mod 4π)."""
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_revolute_tan_quarter_angle_at_every_angle(theta, backend):
+    """Revolute placements at multiples of π and at large angles, bounded and unbounded."""
     m = pin.Model()
     m.addJoint(
         0, pin.JointModelRevoluteUnaligned(np.array([0.0, 0.6, 0.8])), pin.SE3.Identity(), "j"
     )
     m.addJoint(0, pin.JointModelRUBY(), pin.SE3.Identity(), "u")
     q = np.array([theta, np.cos(theta), np.sin(theta)])
-    res = DualModel(m).forward_kinematics(q)
+    res = DualModel(m).forward_kinematics(q, backend=backend)
     data = m.createData()
     pin.forwardKinematics(m, data, q)
     for i in (1, 2):
@@ -269,20 +309,24 @@ def test_twists_are_derivatives_of_placements(models):
         assert rel(res.twists[i].vector6(), fd) <= FK_FINITE_DIFFERENCE, model.names[i]
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("with_data", [False, True], ids=["fresh", "data"])
 @pytest.mark.parametrize("batch", [(), (1,), (3, 1, 2)], ids=str)
-def test_batched_equals_loop(models, batch):
+def test_batched_equals_loop(models, batch, with_data, backend):
+    """A batch (in fresh buffers or in a DualData wider than the batch) equals the loop."""
     model = models["all_joints"]
     dm = DualModel(model)
     n = int(np.prod(batch, dtype=int))
     Q = random_configurations(model, n, rng=5).reshape(batch + (model.nq,))
     V = random_velocities(model, n, rng=6).reshape(batch + (model.nv,))
-    res = dm.forward_kinematics(Q, V, chunk_size=2)
+    data = dm.create_data(n + 3) if with_data else None
+    res = dm.forward_kinematics(Q, V, data=data, backend=backend)
     assert res.batch_shape == batch
     assert res.placements.batch_shape == batch + (model.njoints,)
     assert res.frame_placements.batch_shape == batch + (model.nframes,)
     assert res.twists.batch_shape == batch + (model.njoints,)
     for idx in np.ndindex(*batch):
-        one = dm.forward_kinematics(Q[idx], V[idx])
+        one = dm.forward_kinematics(Q[idx], V[idx], backend=backend)
         assert one.batch_shape == ()
         for a, b in (
             (res.placements[idx].real, one.placements.real),
@@ -295,14 +339,15 @@ def test_batched_equals_loop(models, batch):
             assert rel(a, b) <= FK_BATCH
 
 
-def test_q_and_v_batches_broadcast(models):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_q_and_v_batches_broadcast(models, backend):
     model = models["panda"]
     dm = DualModel(model)
     Q = random_configurations(model, 4, rng=1)
     v = random_velocities(model, 1, rng=2)[0]
-    res = dm.forward_kinematics(Q, v)
+    res = dm.forward_kinematics(Q, v, backend=backend)
     assert res.batch_shape == (4,)
-    one = dm.forward_kinematics(Q[2], v)
+    one = dm.forward_kinematics(Q[2], v, backend=backend)
     assert rel(res.twists[2].dual, one.twists.dual) <= FK_BATCH
 
 
@@ -385,42 +430,47 @@ def test_cayley_rates_are_derivatives_of_coordinates(models):
 
 
 # --- bad input -------------------------------------------------------------------------------
-def test_wrong_length_names_nq_nv_and_robot(models):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_wrong_length_names_nq_nv_and_robot(models, backend):
     dm = DualModel(models["panda"], "panda")
     with pytest.raises(ValueError, match=r"nq = 9 for robot 'panda'.*shape \(8,\)"):
-        dm.forward_kinematics(np.zeros(8))
+        dm.forward_kinematics(np.zeros(8), backend=backend)
     with pytest.raises(ValueError, match=r"nv = 9 for robot 'panda'"):
-        dm.forward_kinematics(np.zeros(9), np.zeros((2, 10)))
+        dm.forward_kinematics(np.zeros(9), np.zeros((2, 10)), backend=backend)
     with pytest.raises(ValueError, match="nq = 9"):
-        dm.forward_kinematics(0.0)
+        dm.forward_kinematics(0.0, backend=backend)
 
 
 @pytest.mark.parametrize(
     "bad", [np.zeros(9, complex), np.array(["0"] * 9), np.zeros(9, bool), [None] * 9]
 )
-def test_wrong_dtype(models, bad):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_wrong_dtype(models, bad, backend):
     dm = DualModel(models["panda"], "panda")
     with pytest.raises(TypeError, match=r"real array.*nq = 9 for robot 'panda'"):
-        dm.forward_kinematics(bad)
+        dm.forward_kinematics(bad, backend=backend)
 
 
-def test_integer_q_is_accepted(models):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_integer_q_is_accepted(models, backend):
     dm = DualModel(models["ur5"])
-    res = dm.forward_kinematics(np.zeros(6, dtype=int))
+    res = dm.forward_kinematics(np.zeros(6, dtype=int), backend=backend)
     assert res.placements.real.dtype == np.float64
 
 
-def test_non_finite_names_the_joint(models):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_non_finite_names_the_joint(models, backend):
     dm = DualModel(models["panda"], "panda")
     q = np.zeros((2, 9))
     q[1, 3] = np.nan
     with pytest.raises(ValueError, match=r"q\[1, 3\].*panda_joint4.*robot 'panda'"):
-        dm.forward_kinematics(q)
+        dm.forward_kinematics(q, backend=backend)
     with pytest.raises(ValueError, match="v must be finite"):
-        dm.forward_kinematics(np.zeros(9), np.full(9, np.inf))
+        dm.forward_kinematics(np.zeros(9), np.full(9, np.inf), backend=backend)
 
 
-def test_non_unit_quaternion_is_normalised_with_a_warning(models):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_non_unit_quaternion_is_normalised_with_a_warning(models, backend):
     model = models["solo12"]
     dm = DualModel(model, "solo12")
     q = random_configurations(model, 1, rng=1)[0]
@@ -429,31 +479,32 @@ def test_non_unit_quaternion_is_normalised_with_a_warning(models):
     with pytest.warns(
         NonUnitConfigurationWarning, match=r"q\[3:7\].*quaternion.*root_joint.*normalised"
     ):
-        res = dm.forward_kinematics(q_bad)
-    ref = dm.forward_kinematics(q)
+        res = dm.forward_kinematics(q_bad, backend=backend)
+    ref = dm.forward_kinematics(q, backend=backend)
     assert rel(res.placements.dual, ref.placements.dual) <= FK_BATCH
     assert np.array_equal(q_bad[3:7], q[3:7] * 1.3)  # the input is not modified
     with pytest.raises(NonUnitConfigurationError, match=r"norm 1\.3.*non_unit='raise'"):
-        dm.forward_kinematics(q_bad, non_unit="raise")
+        dm.forward_kinematics(q_bad, non_unit="raise", backend=backend)
     q_zero = q.copy()
     q_zero[3:7] = 0.0
     with pytest.raises(ValueError, match="is zero"):
-        dm.forward_kinematics(q_zero)
+        dm.forward_kinematics(q_zero, backend=backend)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        dm.forward_kinematics(q)  # unit within 1e-10: silent
+        dm.forward_kinematics(q, backend=backend)  # unit within 1e-10: silent
     with pytest.raises(ValueError, match="non_unit"):
-        dm.forward_kinematics(q, non_unit="ignore")
+        dm.forward_kinematics(q, non_unit="ignore", backend=backend)
 
 
-def test_non_unit_cos_sin_pairs(models):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_non_unit_cos_sin_pairs(models, backend):
     for name, sl in (("continuous_chain", slice(0, 2)), ("planar", slice(2, 4))):
         model = models[name]
         dm = DualModel(model, name)
         q = random_configurations(model, 1, rng=1)[0]
         q[sl] *= 0.5
         with pytest.warns(NonUnitConfigurationWarning, match=r"\(cos θ, sin θ\)"):
-            dm.forward_kinematics(q)
+            dm.forward_kinematics(q, backend=backend)
 
 
 def test_unknown_frame_and_joint_list_close_matches(models):
@@ -469,9 +520,10 @@ def test_unknown_frame_and_joint_list_close_matches(models):
         res.frame_twist(0, "sideways")
 
 
-def test_twists_need_v(models):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_twists_need_v(models, backend):
     dm = DualModel(models["ur5"])
-    res = dm.forward_kinematics(np.zeros(6))
+    res = dm.forward_kinematics(np.zeros(6), backend=backend)
     with pytest.raises(ValueError, match=r"twists need velocities.*\(\*batch, 6\)"):
         res.twists  # noqa: B018
 

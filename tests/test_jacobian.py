@@ -12,10 +12,13 @@ import pinocchio as pin
 import pytest
 from tolerances import FK_BATCH, FK_FINITE_DIFFERENCE, FK_VELOCITY
 
-from dualkin.bridge.fk import Twists
-from dualkin.bridge.jacobians import array_from_dual, dual_from_array
+from dualkin.bridge import cayley_jacobian, frame_jacobian, joint_jacobian, joint_jacobians
 from dualkin.bridge.model import DualModel
+from dualkin.bridge.result import Twists, array_from_dual, dual_from_array
 from dualkin.robots import load, random_configurations, random_velocities
+
+#: the Pinocchio cross-checks run on both backends (the compiled kernels and the numpy judge)
+BACKENDS = ("numba", "numpy")
 
 REFS = (
     (pin.LOCAL, "local"),
@@ -40,7 +43,8 @@ def models():
 @pytest.mark.parametrize(
     "name", ["panda", "solo12", "all_joints", "spherical", "mimic+mimic", "talos_arm+mimic"]
 )
-def test_jacobians_match_pinocchio(models, name):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_jacobians_match_pinocchio(models, name, backend):
     model = models[name]
     dm = DualModel(model, name)
     Q = np.concatenate(
@@ -49,7 +53,8 @@ def test_jacobians_match_pinocchio(models, name):
             random_configurations(model, 3, rng=2, outside_limits=True),
         ]
     )
-    res = dm.forward_kinematics(Q)
+    res = dm.forward_kinematics(Q, backend=backend)
+    assert res.backend == backend
     J_all = res.joint_jacobians(extended=True)
     assert J_all.shape == (len(Q), 6, dm.nv_extended)
     J_red = res.joint_jacobians()
@@ -72,10 +77,11 @@ def test_jacobians_match_pinocchio(models, name):
                 )
 
 
-def test_reduced_jacobian_sums_mimic_columns(models):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_reduced_jacobian_sums_mimic_columns(models, backend):
     model = models["all_joints"]
     dm = DualModel(model)
-    res = dm.forward_kinematics(random_configurations(model, 2, rng=3))
+    res = dm.forward_kinematics(random_configurations(model, 2, rng=3), backend=backend)
     ext, red = res.joint_jacobians(extended=True), res.joint_jacobians()
     summed = np.zeros_like(red)
     for k in range(1, dm.n_nodes):
@@ -86,12 +92,13 @@ def test_reduced_jacobian_sums_mimic_columns(models):
 
 
 @pytest.mark.parametrize("name", ["all_joints", "mimic+mimic"])
-def test_jacobian_times_velocity_is_the_twist(models, name):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_jacobian_times_velocity_is_the_twist(models, name, backend):
     model = models[name]
     dm = DualModel(model)
     Q = random_configurations(model, 4, rng=5, outside_limits=True)
     V = random_velocities(model, 4, rng=6)
-    res = dm.forward_kinematics(Q, V)
+    res = dm.forward_kinematics(Q, V, backend=backend)
     for rf, r in REFS:
         tw = res.joint_twists(rf).vector6()
         ftw = res.frame_twists(r).vector6()
@@ -127,12 +134,13 @@ def _helical_mimic_model():
 
 
 @pytest.mark.parametrize("which", ["all_joints", "helical_mimic"])
-def test_jacobian_columns_are_derivatives_of_placements(models, which):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_jacobian_columns_are_derivatives_of_placements(models, which, backend):
     """Column k of the LOCAL Jacobian = vee(M⁻¹ dM/dt) along pin.integrate(q, t e_k)."""
     model = models["all_joints"] if which == "all_joints" else _helical_mimic_model()
     dm = DualModel(model)
     q = random_configurations(model, 1, rng=9)[0]
-    res = dm.forward_kinematics(q)
+    res = dm.forward_kinematics(q, backend=backend)
     h = 1e-6
     M0 = res.placements.homogeneous()
     for k in range(model.nv):
@@ -148,14 +156,15 @@ def test_jacobian_columns_are_derivatives_of_placements(models, which):
             assert rel(col, fd) <= FK_FINITE_DIFFERENCE, (model.names[j], k)
 
 
-def test_pinocchio_mimic_helical_jacobian_lacks_the_pitch():
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_pinocchio_mimic_helical_jacobian_lacks_the_pitch(backend):
     """A Pinocchio 4.1 inconsistency found here: the mimic helical joint's S (hence its
     Jacobians) has no pitch term, although its placement and data.v do. dualkin keeps the
     pitch (the previous test checks it by finite differences)."""
     model = _helical_mimic_model()
     dm = DualModel(model)
     q = np.array([0.3, 0.7])
-    res = dm.forward_kinematics(q)
+    res = dm.forward_kinematics(q, backend=backend)
     data = model.createData()
     pin.computeJointJacobians(model, data, q)
     J_pin = pin.getJointJacobian(model, data, 3, pin.LOCAL)
@@ -185,18 +194,41 @@ def test_dual_and_array_forms(models):
         dual_from_array(np.zeros((5, 4)))
 
 
+def test_bridge_functions_are_the_result_methods(models):
+    """dualkin.bridge.joint_jacobians & co. give exactly what the result's methods give."""
+    model = models["all_joints"]
+    dm = DualModel(model)
+    res = dm.forward_kinematics(random_configurations(model, 3, rng=4))
+    assert np.array_equal(joint_jacobians(res), res.joint_jacobians())
+    assert np.array_equal(joint_jacobians(res, True), res.joint_jacobians(extended=True))
+    assert np.array_equal(joint_jacobian(res, 3, "world"), res.joint_jacobian(3, "world"))
+    assert np.array_equal(frame_jacobian(res, "ee", "lwa"), res.frame_jacobian("ee", "lwa"))
+    d = frame_jacobian(res, "ee", pin.LOCAL, form="dual")
+    assert isinstance(d, Twists)
+    assert np.array_equal(d.dual, res.frame_jacobian("ee", "local", form="dual").dual)
+    coords, J = cayley_jacobian(res, "ee", 2)
+    coords_m, J_m = res.cayley_jacobian("ee", 2)
+    assert np.array_equal(coords.real, coords_m.real) and np.array_equal(J.dual, J_m.dual)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("with_data", [False, True], ids=["fresh", "data"])
 @pytest.mark.parametrize("batch", [(), (1,), (3, 1, 2)], ids=str)
-def test_batched_jacobians_equal_loop(models, batch):
+def test_batched_jacobians_equal_loop(models, batch, with_data, backend):
     model = models["all_joints"]
     dm = DualModel(model)
     n = int(np.prod(batch, dtype=int))
     Q = random_configurations(model, n, rng=8).reshape(batch + (model.nq,))
-    res = dm.forward_kinematics(Q)
+    data = dm.create_data(n + 3, velocities=False) if with_data else None
+    res = dm.forward_kinematics(Q, data=data, backend=backend)
     J = res.frame_jacobian("ee", "lwa")
     assert J.shape == batch + (6, model.nv)
+    composite = int(dm.frames_parent_joint[dm.frame_id("ee")])  # the composite joint
+    Jw = res.joint_jacobian(composite, "world")
     for idx in np.ndindex(*batch):
-        one = dm.forward_kinematics(Q[idx]).frame_jacobian("ee", "lwa")
-        assert rel(J[idx], one) <= FK_BATCH
+        one = dm.forward_kinematics(Q[idx], backend=backend)
+        assert rel(J[idx], one.frame_jacobian("ee", "lwa")) <= FK_BATCH
+        assert rel(Jw[idx], one.joint_jacobian(composite, "world")) <= FK_BATCH
 
 
 @pytest.mark.parametrize("n", [1, 2, 3])

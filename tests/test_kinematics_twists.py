@@ -139,7 +139,7 @@ def test_bridge_conversions_match_pinocchio_act(rng):
 
 
 def test_local_world_aligned_is_not_a_dual_twist():
-    """Reading (ṗ, ω) as a dual twist misses ω×p in the linear part (MATH.md §2)."""
+    """Reading (ṗ, ω) as a dual twist misses ω×p in the linear part (docs/maths.md §2)."""
     M = pin.SE3(pin.exp3(np.array([0.3, -0.2, 0.5])), np.array([1.0, 2.0, -1.0]))
     local = pin.Motion(np.array([0.1, 0.2, 0.3]), np.array([0.0, 0.0, 1.0]))
     lwa = pin.Motion(M.rotation @ local.linear, M.rotation @ local.angular)

@@ -1,4 +1,4 @@
-"""The layer direction of DESIGN.md, enforced."""
+"""The layer direction of docs/design.md, enforced."""
 
 from __future__ import annotations
 

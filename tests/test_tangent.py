@@ -216,7 +216,7 @@ def test_no_overflow_for_large_order_and_large_coordinates():
         assert identity_error(dcay(w, n) @ dcay_inv(w, n)) <= TANGENT_IDENTITY
 
 
-# --- the polynomials r_n, s_n (MATH.md §1.8 table) ------------------------------------------
+# --- the polynomials r_n, s_n (docs/maths.md §1.8 table) ------------------------------------------
 def test_polynomials_r_s_satisfy_their_definitions():
     """r_n Y = nNⁿ⁻¹ − p_n q_n and s_n Y = N q_n − n p_n, checked at random Y in 50-digit
     rational arithmetic via p_n, q_n from (1 + iX)ⁿ (Eq. 51–52)."""
@@ -254,7 +254,7 @@ def _axial(v: DualVector, a, b, c) -> DualTensor:
 
 
 def corrected_closed_form(n, v):
-    """(dcay_n, dcay_n⁻¹) of Eq. 97–125 as corrected in MATH.md §1.8, in Y = v·v (dual)."""
+    """(dcay_n, dcay_n⁻¹) of Eq. 97–125 as corrected in docs/maths.md §1.8, in Y = v·v (dual)."""
     Y = v.squared_norm()
     N = 1.0 + Y
     h = -0.5
@@ -390,7 +390,7 @@ def test_general_formulas_88_89_as_printed_are_right_but_not_at_pure_translation
 
 # --- Pinocchio -------------------------------------------------------------------------------
 def test_pinocchio_jexp6_jlog6(rng):
-    """Jexp6 = blk(dexpᵀ), M.action·Jexp6 = blk(dexp), Jlog6(M) = blk(dexp⁻ᵀ) (MATH.md §2)."""
+    """Jexp6 = blk(dexpᵀ), M.action·Jexp6 = blk(dexp), Jlog6(M) = blk(dexp⁻ᵀ) (docs/maths.md §2)."""
     worst = [0.0, 0.0, 0.0]
     for k in range(200):
         # Pinocchio 4.1's own closed forms cancel for 1e-4 < θ < 0.07: see the next test

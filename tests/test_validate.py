@@ -53,15 +53,15 @@ def test_numpy_reference_passes_on_every_joint_kind():
 
 def test_validation_can_fail(monkeypatch):
     """A 1e-9 error in the placements is caught (the comparison is not vacuous)."""
-    from dualkin.bridge import fk
+    from dualkin.bridge import result
 
-    real = fk.Placements.homogeneous
+    real = result.Placements.homogeneous
 
     def broken(self):
         H = real(self)
         return H + 1e-9 * (np.arange(H.size).reshape(H.shape) % 3 == 1)
 
-    monkeypatch.setattr(fk.Placements, "homogeneous", broken)
+    monkeypatch.setattr(result.Placements, "homogeneous", broken)
     rep = V.validate_robot("ur5", samples=5, jacobians=False)
     assert rep.status == "FAIL" and not rep.passed
     assert "oMi" in rep.reason and "exceeds tolerance" in rep.reason
@@ -206,21 +206,24 @@ def test_corrupted_model_fails_in_every_chunking(panda_model, monkeypatch, backe
 def test_a_wrong_kernel_result_in_any_chunk_fails(panda_model, monkeypatch):
     """One configuration (in the last, partial chunk) wrong in the kernel only: FAIL there,
     the numpy reference still passes; so the kernel is what is checked, every chunk."""
-    from dualkin.bridge import fast
+    from dualkin.bridge import engine
 
     n, target = 200, 190
     q_bad = V._Samples(panda_model, n, 0, True).rows(target, target + 1)[0][0]
-    real = fast.run_kernel
+    real = engine.run
+    fk_blocks = engine.kernels().fk_blocks
 
-    def wrong(dm, q2, v2=None, **kw):
-        node_dq, node_tw, frame_dq, frame_tw = real(dm, q2, v2, **kw)
-        hit = np.flatnonzero(np.all(q2 == q_bad, axis=1))
-        node_dq[5, 6, hit] += 1e-9  # a translation component of node 5
-        if node_tw is not None:
-            node_tw[3, 1, hit] += 1e-6  # an angular-velocity component of node 3
-        return node_dq, node_tw, frame_dq, frame_tw
+    def wrong(kernel, m, *args):
+        out = real(kernel, m, *args)
+        if kernel is fk_blocks:  # (q, v, ints, reals, units, tol, node_dq, node_tw, flags)
+            q2, v2, node_dq, node_tw = args[0], args[1], args[6], args[7]
+            hit = np.flatnonzero(np.all(q2 == q_bad, axis=1))
+            node_dq[5, 6, hit] += 1e-9  # a translation component of node 5
+            if v2.size:
+                node_tw[3, 1, hit] += 1e-6  # an angular-velocity component of node 3
+        return out
 
-    monkeypatch.setattr(fast, "run_kernel", wrong)
+    monkeypatch.setattr(engine, "run", wrong)
     rep = V.validate_model(panda_model, "panda", samples=n, chunk_size=64, backend="numba",
                            jacobians=False)
     assert rep.status == "FAIL" and rep.chunks == 4
@@ -249,10 +252,10 @@ def test_jacobians_on_a_mixed_subset(panda_model):
 
 
 def test_corrupted_jacobian_is_caught_on_the_subset(panda_model, monkeypatch):
-    from dualkin.bridge import fk
+    from dualkin.bridge import result
 
-    real = fk.KinematicsResult.frame_jacobian
-    monkeypatch.setattr(fk.KinematicsResult, "frame_jacobian",
+    real = result.KinematicsResult.frame_jacobian
+    monkeypatch.setattr(result.KinematicsResult, "frame_jacobian",
                         lambda self, f, r="local", form="array": real(self, f, r, form) * 1.001)
     rep = V.validate_model(panda_model, "panda", samples=50, jacobian_samples=4, chunk_size=16)
     assert rep.status == "FAIL" and "Jf_" in rep.reason and "J_local" not in rep.reason
@@ -281,7 +284,7 @@ def test_memory_does_not_grow_with_the_samples():
     import tracemalloc
 
     model = load("ur5", geometry=False).model
-    V.validate_model(model, samples=100, chunk_size=48, jacobians=False)  # imports, pools
+    V.validate_model(model, samples=100, chunk_size=48, jacobians=False)  # imports, compilation
     tracemalloc.start()
     try:
         rep = V.validate_model(model, samples=600, chunk_size=48, jacobians=False)

@@ -2,7 +2,7 @@
 
 Formulas of the paper divide by |v| or |α| (Eq. 31, 82, 84, 88, 89), which is not
 differentiable at Re = 0 (pure translations) and cancels catastrophically as the angle
-goes to 0 (MATH.md §3.1–3.2). dualkin therefore writes every coefficient as an even,
+goes to 0 (docs/maths.md §3.1–3.2). dualkin therefore writes every coefficient as an even,
 analytic function f(s) of s = θ² = v·v and evaluates it
 
 * by its Taylor series in s for |s| below the function's ``series_below`` (1 unless

@@ -2,7 +2,7 @@
 
 The 6×6 real image of A acting on [dual part; real part] is [[A, A⁰], [0, A]]: with
 Pinocchio's [linear; angular] motion ordering that is exactly ``SE3.action`` for the
-tensor of a placement (MATH.md §2).
+tensor of a placement (docs/maths.md §2).
 """
 
 from __future__ import annotations
@@ -175,7 +175,7 @@ class DualTensor(DualBase):
         return self.orthogonality_defect() <= tol
 
     def block_matrix(self) -> np.ndarray:
-        """The 6×6 real image [[A, A⁰], [0, A]], shape ``(*batch, 6, 6)`` (MATH.md §2)."""
+        """The 6×6 real image [[A, A⁰], [0, A]], shape ``(*batch, 6, 6)`` (docs/maths.md §2)."""
         out = np.zeros(self.batch_shape + (6, 6))
         out[..., :3, :3] = self.real
         out[..., :3, 3:] = self.dual

@@ -2,7 +2,7 @@
 
 A dual vector is also a line in Plücker form: a unit dual vector u + εu⁰ is the line
 with direction u and moment u⁰ = r × u (r any point on the line), and a twist
-ω + εv (angular + ε·linear, DESIGN.md conventions).
+ω + εv (angular + ε·linear, docs/design.md conventions).
 """
 
 from __future__ import annotations
@@ -146,7 +146,7 @@ class DualVector(DualBase):
         """|a| of Eq. (4): ‖a‖ + ε a⁰·a/‖a‖ for Re a ≠ 0, and ε‖a⁰‖ for Re a = 0.
 
         The Re a = 0 value is the paper's convention: any εc satisfies |a|² = a·a there
-        (MATH.md §3.8).
+        (docs/maths.md §3.8).
         """
         n = np.linalg.norm(self.real, axis=-1)
         zero = n == 0

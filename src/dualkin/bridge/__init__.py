@@ -4,6 +4,7 @@ LOCAL_WORLD_ALIGNED velocities to dual objects, Cayley-n coordinates of placemen
 dual kinematics (FK, twist propagation, Jacobians) of any ``pin.Model``.
 """
 
+from .._threads import set_threads, threads
 from .cayley import cayley_from_se3, se3_from_cayley
 from .conversions import (
     action_from_dual_tensor,
@@ -53,6 +54,8 @@ __all__ = [
 __all__ += [
     "DualModel",
     "DualData",
+    "set_threads",
+    "threads",
     "JointKind",
     "NonUnitConfigurationError",
     "NonUnitConfigurationWarning",

@@ -4,7 +4,7 @@ The coordinates are those of :func:`dualkin.cayley.cayley_inverse`: branch k is
 **v**_k = tan((**α** + 2kπ)/2n) **u** for the pose's dual angle **α** = α + εd (α ∈ [0, π]) and
 Mozzi–Chasles axis **u**, a :class:`~dualkin.algebra.DualVector` (rotation part + ε translation
 part). A ``pin.SE3`` M is read through ``M.homogeneous``, so the pose is q̂ = r + ε½pr with
-p = ``M.translation`` (MATH.md §2).
+p = ``M.translation`` (docs/maths.md §2).
 """
 
 from __future__ import annotations

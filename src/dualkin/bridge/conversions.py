@@ -1,6 +1,6 @@
 """Pinocchio ↔ dual objects: SE3, Motion, Force, XYZQUAT and 6×6 action matrices.
 
-The correspondence (MATH.md §2, checked against Pinocchio 4.1):
+The correspondence (docs/maths.md §2, checked against Pinocchio 4.1):
 
 * ``pin.SE3(Q, p)`` ↔ unit dual quaternion q̂ = r + ε½pr (r from ``pin.Quaternion``,
   reordered from Eigen's (x, y, z, w) to (w, x, y, z)) ↔ orthogonal dual tensor

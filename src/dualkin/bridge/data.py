@@ -17,7 +17,7 @@ __all__ = ["DualData", "BLOCK"]
 
 #: configurations per kernel block (the value of dualkin.bridge.kernels.B, which imports
 #: numba; tests/test_engine.py checks that they agree)
-BLOCK = 256
+BLOCK = 128
 
 
 def empty_node_buffers(n_nodes: int, n: int, velocities: bool):

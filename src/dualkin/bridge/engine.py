@@ -139,7 +139,7 @@ def forward_kinematics(dm, q, v=None, *, data=None, backend="auto", non_unit="wa
     else:
         data.check(dm, n, with_v)
         node_dq, node_tw, flags = data.node_placements, data.node_twists, data.flags
-        if be == "numba":
+        if be == "numba" and n < PARALLEL_MIN:  # (one thread: a scratch must not be shared)
             scratch = data.__dict__.get("_scratch")
             if scratch is None:  # (made on the first call with the compiled backend)
                 scratch = data._scratch = kernels().new_scratch(dm.n_nodes, dm.nq, dm.nv)

@@ -37,13 +37,15 @@ from numba import njit
 from .. import _jit
 from .._compiled import source_stamp
 from .._jit import _FM, SINCOS_LIMIT, prefer_wide_vectors, sincos
+from ..cayley import _fast_kernels as cayley_kernels
+from ..cayley._fast_kernels import principal_high, principal_low
 from . import joints
 
-__all__ = ["B", "INT_COLUMNS", "fk_blocks", "frame_blocks", "jacobian_blocks", "new_scratch",
+__all__ = ["B", "INT_COLUMNS", "cayley_blocks", "fk_blocks", "frame_blocks", "jacobian_blocks", "new_scratch",
            "pack", "twist_blocks"]
 
 #: configurations per block: the rows of a node (8 + 6) for 256 configurations are 28 kB
-B = 256
+B = 128
 
 #: columns of the kernels' int table (one row per node), see :func:`pack`
 INT_COLUMNS = ("kind", "parent", "idx_q", "idx_v", "mode", "basis_size", "nv", "ext_v")
@@ -134,9 +136,13 @@ def _act(a, w0, w1, w2, u0, u1, u2):
     return o0, o1, o2, v0 + p1 * o2 - p2 * o1, v1 + p2 * o0 - p0 * o2, v2 + p0 * o1 - p1 * o0
 
 
+#: distance of two rows of a block in the scratch: B plus one cache line, so that rows
+#: are not a multiple of 4 kB apart (the loads of a parent's rows would alias the
+#: stores to its child's in the L1 and stall; measured on panda and talos_full)
+R = B + 8
 _ROWS = 14  # a node's rows in a block: 8 placement components, 6 twist components
 _HELICAL = 3
-_C, _A, _S = 0, 8 * B, 16 * B  # rows of the per-node scratch X: coefficients, A, S(q) q̇
+_C, _A, _S = 0, 8 * R, 16 * R  # rows of the per-node scratch X: coefficients, A, S(q) q̇
 
 
 @njit(inline="always")
@@ -154,18 +160,18 @@ def _normalise(QT, o, length, m, tol):
     for t in range(m):
         big = 0.0
         for j in range(length):
-            big = max(big, abs(QT[_u(o + j * B + t)]))
+            big = max(big, abs(QT[_u(o + j * R + t)]))
         inv = 1.0 / big if big > 0.0 else 0.0
         ss = 0.0
         for j in range(length):
-            y = QT[_u(o + j * B + t)] * inv
+            y = QT[_u(o + j * R + t)] * inv
             ss += y * y
         norm = np.sqrt(ss)
         if not abs(big * norm - 1.0) <= tol:
             off = True
         k = inv / norm if norm > 0.0 else 0.0
         for j in range(length):
-            QT[_u(o + j * B + t)] *= k
+            QT[_u(o + j * R + t)] *= k
     return off
 
 
@@ -177,12 +183,12 @@ def _one_dof_rows(kind, mode, prm, QT, oq, X, m):
     over = 0
     scale, offset = prm[10], prm[11]
     for t in range(m):
-        th = _angle(mode, scale, offset, QT[_u(oq + t)], QT[_u(oq + B + t)])
+        th = _angle(mode, scale, offset, QT[_u(oq + t)], QT[_u(oq + R + t)])
         sh, ch = sincos(0.5 * th)
         c = _one_dof_coefficients(kind, ch, sh, th, prm[6])
-        X[_u(t)], X[_u(B + t)] = c[0], c[1]
+        X[_u(t)], X[_u(R + t)] = c[0], c[1]
         if kind == _HELICAL:
-            X[_u(2 * B + t)], X[_u(3 * B + t)] = c[2], c[3]
+            X[_u(2 * R + t)], X[_u(3 * R + t)] = c[2], c[3]
         over += abs(th) > SINCOS_LIMIT
     return 0 if over == 0 else 4
 
@@ -197,12 +203,12 @@ def _coefficient_rows(kind, mode, prm, QT, oq, X, m):
     if kind >= 1 and kind <= _ONE_DOF_MAX:
         return _one_dof_rows(kind, mode, prm, QT, oq, X, m)
     for t in range(m):
-        c = _coefficients(kind, prm, 0.0, 0.0, 0.0, QT[_u(oq + t)], QT[_u(oq + B + t)],
-                          QT[_u(oq + 2 * B + t)], QT[_u(oq + 3 * B + t)],
-                          QT[_u(oq + 4 * B + t)], QT[_u(oq + 5 * B + t)],
-                          QT[_u(oq + 6 * B + t)])
-        X[_u(t)], X[_u(B + t)], X[_u(2 * B + t)], X[_u(3 * B + t)] = c[0], c[1], c[2], c[3]
-        X[_u(4 * B + t)], X[_u(5 * B + t)], X[_u(6 * B + t)], X[_u(7 * B + t)] = \
+        c = _coefficients(kind, prm, 0.0, 0.0, 0.0, QT[_u(oq + t)], QT[_u(oq + R + t)],
+                          QT[_u(oq + 2 * R + t)], QT[_u(oq + 3 * R + t)],
+                          QT[_u(oq + 4 * R + t)], QT[_u(oq + 5 * R + t)],
+                          QT[_u(oq + 6 * R + t)])
+        X[_u(t)], X[_u(R + t)], X[_u(2 * R + t)], X[_u(3 * R + t)] = c[0], c[1], c[2], c[3]
+        X[_u(4 * R + t)], X[_u(5 * R + t)], X[_u(6 * R + t)], X[_u(7 * R + t)] = \
             c[4], c[5], c[6], c[7]
     return 0
 
@@ -213,28 +219,28 @@ def _local_rows(PE, kb, X, m):
     prefer_wide_vectors()
     for r in range(8):
         e0, e1, e2, e3 = PE[r], PE[8 + r], PE[16 + r], PE[24 + r]
-        o = _A + r * B
+        o = _A + r * R
         if kb <= 2:
             for t in range(m):
-                X[_u(o + t)] = X[_u(t)] * e0 + X[_u(B + t)] * e1
+                X[_u(o + t)] = X[_u(t)] * e0 + X[_u(R + t)] * e1
         elif kb <= 4:
             for t in range(m):
-                X[_u(o + t)] = (X[_u(t)] * e0 + X[_u(B + t)] * e1 + X[_u(2 * B + t)] * e2
-                                + X[_u(3 * B + t)] * e3)
+                X[_u(o + t)] = (X[_u(t)] * e0 + X[_u(R + t)] * e1 + X[_u(2 * R + t)] * e2
+                                + X[_u(3 * R + t)] * e3)
         else:
             e4, e5, e6, e7 = PE[32 + r], PE[40 + r], PE[48 + r], PE[56 + r]
             for t in range(m):
-                X[_u(o + t)] = (X[_u(t)] * e0 + X[_u(B + t)] * e1 + X[_u(2 * B + t)] * e2
-                                + X[_u(3 * B + t)] * e3 + X[_u(4 * B + t)] * e4
-                                + X[_u(5 * B + t)] * e5 + X[_u(6 * B + t)] * e6
-                                + X[_u(7 * B + t)] * e7)
+                X[_u(o + t)] = (X[_u(t)] * e0 + X[_u(R + t)] * e1 + X[_u(2 * R + t)] * e2
+                                + X[_u(3 * R + t)] * e3 + X[_u(4 * R + t)] * e4
+                                + X[_u(5 * R + t)] * e5 + X[_u(6 * R + t)] * e6
+                                + X[_u(7 * R + t)] * e7)
 
 
 @njit(inline="always", **_OPTS)
 def _w8(W, o, t):
-    return (W[_u(o + t)], W[_u(o + B + t)], W[_u(o + 2 * B + t)], W[_u(o + 3 * B + t)],
-            W[_u(o + 4 * B + t)], W[_u(o + 5 * B + t)], W[_u(o + 6 * B + t)],
-            W[_u(o + 7 * B + t)])
+    return (W[_u(o + t)], W[_u(o + R + t)], W[_u(o + 2 * R + t)], W[_u(o + 3 * R + t)],
+            W[_u(o + 4 * R + t)], W[_u(o + 5 * R + t)], W[_u(o + 6 * R + t)],
+            W[_u(o + 7 * R + t)])
 
 
 @njit(**_OPTS)
@@ -242,37 +248,37 @@ def _placement_rows(W, op, oi, X, m):
     """oMᵢ = oM_parent ⊗ A (Eq. 21): the real part, then the dual part (fewer rows a loop)."""
     prefer_wide_vectors()
     for t in range(m):
-        x = _qmul(W[_u(op + t)], W[_u(op + B + t)], W[_u(op + 2 * B + t)], W[_u(op + 3 * B + t)],
-                  X[_u(_A + t)], X[_u(_A + B + t)], X[_u(_A + 2 * B + t)], X[_u(_A + 3 * B + t)])
-        W[_u(oi + t)], W[_u(oi + B + t)], W[_u(oi + 2 * B + t)], W[_u(oi + 3 * B + t)] = x
+        x = _qmul(W[_u(op + t)], W[_u(op + R + t)], W[_u(op + 2 * R + t)], W[_u(op + 3 * R + t)],
+                  X[_u(_A + t)], X[_u(_A + R + t)], X[_u(_A + 2 * R + t)], X[_u(_A + 3 * R + t)])
+        W[_u(oi + t)], W[_u(oi + R + t)], W[_u(oi + 2 * R + t)], W[_u(oi + 3 * R + t)] = x
     for t in range(m):
         P = _w8(W, op, t)
         A = _w8(X, _A, t)
         d1 = _qmul(P[0], P[1], P[2], P[3], A[4], A[5], A[6], A[7])
         d2 = _qmul(P[4], P[5], P[6], P[7], A[0], A[1], A[2], A[3])
-        W[_u(oi + 4 * B + t)] = d1[0] + d2[0]
-        W[_u(oi + 5 * B + t)] = d1[1] + d2[1]
-        W[_u(oi + 6 * B + t)] = d1[2] + d2[2]
-        W[_u(oi + 7 * B + t)] = d1[3] + d2[3]
+        W[_u(oi + 4 * R + t)] = d1[0] + d2[0]
+        W[_u(oi + 5 * R + t)] = d1[1] + d2[1]
+        W[_u(oi + 6 * R + t)] = d1[2] + d2[2]
+        W[_u(oi + 7 * R + t)] = d1[3] + d2[3]
 
 
 @njit(inline="always", **_OPTS)
 def _one_dof_subspace_loop(kind, prm, VT, ov, X, m):
     for t in range(m):
         s = _one_dof_subspace(kind, prm, VT[_u(ov + t)])
-        X[_u(_S + t)], X[_u(_S + B + t)], X[_u(_S + 2 * B + t)] = s[0], s[1], s[2]
-        X[_u(_S + 3 * B + t)], X[_u(_S + 4 * B + t)], X[_u(_S + 5 * B + t)] = s[3], s[4], s[5]
+        X[_u(_S + t)], X[_u(_S + R + t)], X[_u(_S + 2 * R + t)] = s[0], s[1], s[2]
+        X[_u(_S + 3 * R + t)], X[_u(_S + 4 * R + t)], X[_u(_S + 5 * R + t)] = s[3], s[4], s[5]
 
 
 @njit(**_OPTS)
 def _subspace_loop(kind, prm, QT, oq, VT, ov, X, m):
     for t in range(m):
         v0 = VT[_u(ov + t)]
-        s = _subspace(kind, prm, v0, QT[_u(oq + t)], QT[_u(oq + B + t)], QT[_u(oq + 2 * B + t)],
-                      v0, VT[_u(ov + B + t)], VT[_u(ov + 2 * B + t)], VT[_u(ov + 3 * B + t)],
-                      VT[_u(ov + 4 * B + t)], VT[_u(ov + 5 * B + t)])
-        X[_u(_S + t)], X[_u(_S + B + t)], X[_u(_S + 2 * B + t)] = s[0], s[1], s[2]
-        X[_u(_S + 3 * B + t)], X[_u(_S + 4 * B + t)], X[_u(_S + 5 * B + t)] = s[3], s[4], s[5]
+        s = _subspace(kind, prm, v0, QT[_u(oq + t)], QT[_u(oq + R + t)], QT[_u(oq + 2 * R + t)],
+                      v0, VT[_u(ov + R + t)], VT[_u(ov + 2 * R + t)], VT[_u(ov + 3 * R + t)],
+                      VT[_u(ov + 4 * R + t)], VT[_u(ov + 5 * R + t)])
+        X[_u(_S + t)], X[_u(_S + R + t)], X[_u(_S + 2 * R + t)] = s[0], s[1], s[2]
+        X[_u(_S + 3 * R + t)], X[_u(_S + 4 * R + t)], X[_u(_S + 5 * R + t)] = s[3], s[4], s[5]
 
 
 @njit(**_OPTS)
@@ -292,28 +298,28 @@ def _subspace_rows(kind, prm, QT, oq, VT, ov, X, m):
 def _twist_rows(W, op, oi, X, m):
     """vᵢ = Δ(A)ᵀ v_parent + S(q) q̇: the angular part, then the linear part."""
     prefer_wide_vectors()
-    tp = op + 8 * B
-    ti = oi + 8 * B
+    tp = op + 8 * R
+    ti = oi + 8 * R
     for t in range(m):
-        rw, rx, ry, rz = X[_u(_A + t)], X[_u(_A + B + t)], X[_u(_A + 2 * B + t)], \
-            X[_u(_A + 3 * B + t)]
-        o = _act_inv((rw, rx, ry, rz, 0.0, 0.0, 0.0, 0.0), W[_u(tp + t)], W[_u(tp + B + t)],
-                     W[_u(tp + 2 * B + t)], 0.0, 0.0, 0.0)
+        rw, rx, ry, rz = X[_u(_A + t)], X[_u(_A + R + t)], X[_u(_A + 2 * R + t)], \
+            X[_u(_A + 3 * R + t)]
+        o = _act_inv((rw, rx, ry, rz, 0.0, 0.0, 0.0, 0.0), W[_u(tp + t)], W[_u(tp + R + t)],
+                     W[_u(tp + 2 * R + t)], 0.0, 0.0, 0.0)
         W[_u(ti + t)] = o[0] + X[_u(_S + t)]
-        W[_u(ti + B + t)] = o[1] + X[_u(_S + B + t)]
-        W[_u(ti + 2 * B + t)] = o[2] + X[_u(_S + 2 * B + t)]
+        W[_u(ti + R + t)] = o[1] + X[_u(_S + R + t)]
+        W[_u(ti + 2 * R + t)] = o[2] + X[_u(_S + 2 * R + t)]
     for t in range(m):
-        o = _act_inv(_w8(X, _A, t), W[_u(tp + t)], W[_u(tp + B + t)], W[_u(tp + 2 * B + t)],
-                     W[_u(tp + 3 * B + t)], W[_u(tp + 4 * B + t)], W[_u(tp + 5 * B + t)])
-        W[_u(ti + 3 * B + t)] = o[3] + X[_u(_S + 3 * B + t)]
-        W[_u(ti + 4 * B + t)] = o[4] + X[_u(_S + 4 * B + t)]
-        W[_u(ti + 5 * B + t)] = o[5] + X[_u(_S + 5 * B + t)]
+        o = _act_inv(_w8(X, _A, t), W[_u(tp + t)], W[_u(tp + R + t)], W[_u(tp + 2 * R + t)],
+                     W[_u(tp + 3 * R + t)], W[_u(tp + 4 * R + t)], W[_u(tp + 5 * R + t)])
+        W[_u(ti + 3 * R + t)] = o[3] + X[_u(_S + 3 * R + t)]
+        W[_u(ti + 4 * R + t)] = o[4] + X[_u(_S + 4 * R + t)]
+        W[_u(ti + 5 * R + t)] = o[5] + X[_u(_S + 5 * R + t)]
 
 
 @njit(inline="always")
 def scratch_size(n_nodes, nq, nv):
     """float64 words of :func:`fk_blocks`' scratch: W, q and v transposed (padded), X, F."""
-    return (n_nodes * _ROWS + nq + nv + 13 + 22 + 1) * B
+    return (n_nodes * _ROWS + nq + nv + 13 + 22 + 1) * R
 
 
 @njit(cache=True)
@@ -321,8 +327,63 @@ def new_scratch(n_nodes, nq, nv):
     """A scratch for :func:`fk_blocks`, set up once: node 0 (the universe) has the identity
     placement and zero twist, the padding rows of q and v are zero."""
     out = np.zeros(scratch_size(n_nodes, nq, nv))
-    out[:B] = 1.0
+    out[:R] = 1.0
     return out
+
+
+@njit(**_OPTS)
+def _copy_rows(rows, a, m, S, o):
+    """S[o + r·R + t] = rows[r, a + t] for the eight rows of a placement."""
+    for r in range(8):
+        row = rows[r, a : a + m]
+        for t in range(m):
+            S[_u(o + r * R + t)] = row[t]
+
+
+@njit(inline="always", **_OPTS)
+def _column(x, e, s0, s1, s2, s3, s4, s5, reference):
+    """Δ(x)(s) (the WORLD screw of the joint screw s = (ω; v) at placement x), then
+    expressed at e: ``reference`` 1 LOCAL Δ(e)ᵀ, 2 LOCAL_WORLD_ALIGNED v + ω × p_e."""
+    w = _act(x, s0, s1, s2, s3, s4, s5)
+    if reference == 1:
+        return _act_inv(e, w[0], w[1], w[2], w[3], w[4], w[5])
+    if reference == 2:
+        _, p0, p1, p2 = _qmul(e[4], e[5], e[6], e[7], e[0], -e[1], -e[2], -e[3])
+        p0, p1, p2 = 2.0 * p0, 2.0 * p1, 2.0 * p2
+        return (w[0], w[1], w[2], w[3] + w[1] * p2 - w[2] * p1, w[4] + w[2] * p0 - w[0] * p2,
+                w[5] + w[0] * p1 - w[1] * p0)
+    return w
+
+
+@njit(**_OPTS)
+def _screw_column(S, s0, s1, s2, s3, s4, s5, reference, m):
+    """The column of a constant screw s at the placements in S (rows 0–7, express 8–15)
+    into the column rows of S (16–21): one loop per reference, vectorised."""
+    prefer_wide_vectors()
+    if reference == 0:
+        for t in range(m):
+            w = _column(_w8(S, 0, t), _w8(S, 8 * R, t), s0, s1, s2, s3, s4, s5, 0)
+            S[_u(16 * R + t)], S[_u(17 * R + t)], S[_u(18 * R + t)] = w[0], w[1], w[2]
+            S[_u(19 * R + t)], S[_u(20 * R + t)], S[_u(21 * R + t)] = w[3], w[4], w[5]
+    elif reference == 1:
+        for t in range(m):
+            w = _column(_w8(S, 0, t), _w8(S, 8 * R, t), s0, s1, s2, s3, s4, s5, 1)
+            S[_u(16 * R + t)], S[_u(17 * R + t)], S[_u(18 * R + t)] = w[0], w[1], w[2]
+            S[_u(19 * R + t)], S[_u(20 * R + t)], S[_u(21 * R + t)] = w[3], w[4], w[5]
+    else:
+        for t in range(m):
+            w = _column(_w8(S, 0, t), _w8(S, 8 * R, t), s0, s1, s2, s3, s4, s5, 2)
+            S[_u(16 * R + t)], S[_u(17 * R + t)], S[_u(18 * R + t)] = w[0], w[1], w[2]
+            S[_u(19 * R + t)], S[_u(20 * R + t)], S[_u(21 * R + t)] = w[3], w[4], w[5]
+
+
+@njit(**_OPTS)
+def _add_column(JF, S, base, row_stride, m):
+    """Add the column rows of S (ω; v) to a Jacobian column, rows [v; ω] ``row_stride`` apart."""
+    for r in range(6):
+        o = base + ((r + 3) % 6) * row_stride
+        for t in range(m):
+            JF[_u(o + t)] += S[_u(16 * R + r * R + t)]
 
 
 def _build(stamp: str):
@@ -338,8 +399,8 @@ def _build(stamp: str):
         tolerance of their norms; ``flags (nblocks,)``: see the module docstring. Returns
         the union of the blocks' flags. ``scratch``: :func:`new_scratch` (a DualData's),
         or an empty array for one of the kernel's own. A block's rows live in its part
-        ``W`` (node i's eight placement rows then six twist rows from ``i·14·B``), every row
-        ``B`` apart, and are copied out when the node is done.
+        ``W`` (node i's eight placement rows then six twist rows from ``i·14·R``), every row
+        ``R`` apart, and are copied out when the node is done.
         """
         if stamp == "":
             return 0
@@ -355,11 +416,11 @@ def _build(stamp: str):
         size = scratch_size(nn, nq, nv)
         if scratch.size < size:  # (a thread's part of a large call: a scratch of its own)
             scratch = new_scratch(nn, nq, nv)
-        W = scratch[: nn * _ROWS * B]
-        QT = scratch[nn * _ROWS * B : (nn * _ROWS + nq + 7) * B]
-        VT = scratch[(nn * _ROWS + nq + 7) * B : (nn * _ROWS + nq + nv + 13) * B]
-        X = scratch[(nn * _ROWS + nq + nv + 13) * B : size - B]
-        F = scratch[size - B : size]
+        W = scratch[: nn * _ROWS * R]
+        QT = scratch[nn * _ROWS * R : (nn * _ROWS + nq + 7) * R]
+        VT = scratch[(nn * _ROWS + nq + 7) * R : (nn * _ROWS + nq + nv + 13) * R]
+        X = scratch[(nn * _ROWS + nq + nv + 13) * R : size - R]
+        F = scratch[size - R : size]
         for blk in range(b0, b1):
             a = blk * B
             m = min(B, n - a)
@@ -370,27 +431,27 @@ def _build(stamp: str):
             for r in range(nq):
                 for t in range(m):
                     x = q[a + t, r]
-                    QT[_u(r * B + t)] = x
+                    QT[_u(r * R + t)] = x
                     F[t] += 0.0 * x
             for r in range(nv if with_v else 0):
                 for t in range(m):
                     x = v[a + t, r]
-                    VT[_u(r * B + t)] = x
+                    VT[_u(r * R + t)] = x
                     F[t] += 0.0 * x
             for t in range(m):
                 if F[t] != 0.0:
                     flag |= 1
             for u in range(units.shape[0]):
-                if _normalise(QT, units[u, 0] * B, units[u, 1], m, unit_tol):
+                if _normalise(QT, units[u, 0] * R, units[u, 1], m, unit_tol):
                     flag |= 2
             # --- the nodes, parents first ------------------------------------------------
             for i in range(1, nn):
                 kind, p, iq, iv, mode, kb = (ints[i, 0], ints[i, 1], ints[i, 2], ints[i, 3],
                                              ints[i, 4], ints[i, 5])
-                oq = max(iq, 0) * B
-                ov = max(iv, 0) * B
-                oi = i * _ROWS * B
-                op = p * _ROWS * B
+                oq = max(iq, 0) * R
+                ov = max(iv, 0) * R
+                oi = i * _ROWS * R
+                op = p * _ROWS * R
                 prm = reals[i, 64:]
                 flag |= _coefficient_rows(kind, mode, prm, QT, oq, X, m)
                 _local_rows(reals[i, :64], kb, X, m)
@@ -398,7 +459,7 @@ def _build(stamp: str):
                 for r in range(8):
                     base = (i * 8 + r) * cap + a
                     for t in range(m):
-                        OD[_u(base + t)] = W[_u(oi + r * B + t)]
+                        OD[_u(base + t)] = W[_u(oi + r * R + t)]
                 if not with_v:
                     continue
                 _subspace_rows(kind, prm, QT, oq, VT, ov, X, m)
@@ -406,7 +467,7 @@ def _build(stamp: str):
                 for r in range(6):
                     base = (i * 6 + r) * cap + a
                     for t in range(m):
-                        OT[_u(base + t)] = W[_u(oi + (8 + r) * B + t)]
+                        OT[_u(base + t)] = W[_u(oi + (8 + r) * R + t)]
             flags[blk] = flag
             seen |= flag
         return seen
@@ -455,52 +516,47 @@ def _build(stamp: str):
         (mimic nodes add theirs to the mimicked joint's column unless ``extended``, where
         every node has its own, Pinocchio's ``nvExtended`` layout); then expressed at the
         placements ``express (8, ≥n)``: ``reference`` 0 WORLD, 1 LOCAL (Δ(X)ᵀ), 2
-        LOCAL_WORLD_ALIGNED (v + ω × p_X).
+        LOCAL_WORLD_ALIGNED (v + ω × p_X). One-dof nodes (a constant screw) take one
+        vectorised loop per node; the others evaluate S(q) e_j per configuration.
         """
         if stamp == "":
             return 0
         prefer_wide_vectors()
-        ncols = out.shape[1]
+        ncols, cap = out.shape[1], out.shape[2]
+        nq = q.shape[1]
+        JF = out.reshape(-1)
+        S = np.empty(22 * R)  # the node's placement rows, the express rows, a column
         for blk in range(b0, b1):
             a = blk * B
             m = min(B, n - a)
-            for c in range(ncols):
-                O = out[:, c, a : a + m]
-                for r in range(6):
-                    for t in range(m):
-                        O[r, t] = 0.0
+            for rc in range(6 * ncols):
+                base = rc * cap + a
+                for t in range(m):
+                    JF[_u(base + t)] = 0.0
+            _copy_rows(express, a, m, S, 8 * R)
             for i in nodes:
                 kind, iq, nvk = ints[i, 0], max(ints[i, 2], 0), ints[i, 6]
                 col0 = ints[i, 7] if extended else ints[i, 3]
                 prm = reals[i, 64:]
-                X = node_dq[i, :, a : a + m]
-                E = express[:, a : a + m]
+                _copy_rows(node_dq[i], a, m, S, 0)
+                if kind >= 1 and kind <= _ONE_DOF_MAX:
+                    sc = _one_dof_subspace(kind, prm, 1.0)
+                    _screw_column(S, sc[0], sc[1], sc[2], sc[3], sc[4], sc[5], reference, m)
+                    _add_column(JF, S, col0 * cap + a, ncols * cap, m)
+                    continue
                 for j in range(nvk):
-                    O = out[:, col0 + j, a : a + m]
                     e = (1.0 if j == 0 else 0.0, 1.0 if j == 1 else 0.0, 1.0 if j == 2 else 0.0,
                          1.0 if j == 3 else 0.0, 1.0 if j == 4 else 0.0, 1.0 if j == 5 else 0.0)
                     for t in range(m):
-                        qa = q[a + t, iq] if q.shape[1] > iq else 0.0
-                        qb = q[a + t, iq + 1] if q.shape[1] > iq + 1 else 0.0
-                        qc = q[a + t, iq + 2] if q.shape[1] > iq + 2 else 0.0
-                        s = _subspace(kind, prm, 1.0, qa, qb, qc, e[0], e[1], e[2], e[3], e[4],
-                                      e[5])
-                        w = _act(_dq_rows(X, t), s[0], s[1], s[2], s[3], s[4], s[5])
-                        if reference == 1:
-                            w = _act_inv(_dq_rows(E, t), w[0], w[1], w[2], w[3], w[4], w[5])
-                        elif reference == 2:
-                            rw, rx, ry, rz = E[0, t], E[1, t], E[2, t], E[3, t]
-                            _, p0, p1, p2 = _qmul(E[4, t], E[5, t], E[6, t], E[7, t],
-                                                  rw, -rx, -ry, -rz)
-                            p0, p1, p2 = 2.0 * p0, 2.0 * p1, 2.0 * p2
-                            w = (w[0], w[1], w[2], w[3] + w[1] * p2 - w[2] * p1,
-                                 w[4] + w[2] * p0 - w[0] * p2, w[5] + w[0] * p1 - w[1] * p0)
-                        O[0, t] += w[3]
-                        O[1, t] += w[4]
-                        O[2, t] += w[5]
-                        O[3, t] += w[0]
-                        O[4, t] += w[1]
-                        O[5, t] += w[2]
+                        s = _subspace(kind, prm, 1.0, q[a + t, min(iq, nq - 1)],
+                                      q[a + t, min(iq + 1, nq - 1)],
+                                      q[a + t, min(iq + 2, nq - 1)], e[0], e[1], e[2], e[3],
+                                      e[4], e[5])
+                        w = _column(_w8(S, 0, t), _w8(S, 8 * R, t), s[0], s[1], s[2], s[3],
+                                    s[4], s[5], reference)
+                        for r in range(6):
+                            S[_u(16 * R + r * R + t)] = w[r]
+                    _add_column(JF, S, (col0 + j) * cap + a, ncols * cap, m)
         return 0
 
     @njit(cache=True, nogil=True, **_OPTS)
@@ -528,8 +584,52 @@ def _build(stamp: str):
                     O[0, t], O[1, t], O[2, t], O[3, t], O[4, t], O[5, t] = o
         return 0
 
-    return fk_blocks, frame_blocks, jacobian_blocks, twist_blocks
+    @njit(cache=True, nogil=True, **_OPTS)
+    def cayley_blocks(b0, b1, n, dq, nodes, order, g_series, out):
+        """Principal Cayley-n coordinates (Eq. 47, :mod:`dualkin.cayley._fast_kernels`) of
+        the placements ``dq[nodes[j]]`` (rows (8, ≥n)) into ``out (k, 6, ≥n)`` rows (v; v⁰).
+        Returns 1 if a pose lies on the chart's singular set or gave a non-finite value."""
+        if stamp == "":
+            return 0
+        prefer_wide_vectors()
+        inv_n = 1.0 / order
+        g0, g1, g2, g3 = g_series[0], g_series[1], g_series[2], g_series[3]
+        S = np.empty(8 * B)
+        O = np.empty(6 * B)
+        bad = 0
+        for blk in range(b0, b1):
+            a = blk * B
+            m = min(B, n - a)
+            for j in range(nodes.shape[0]):
+                X = dq[nodes[j]]
+                for r in range(8):
+                    row = X[r, a : a + m]
+                    for t in range(m):
+                        S[r * B + t] = row[t]
+                if order <= 2:
+                    for t in range(m):
+                        v = principal_low(S[t], S[B + t], S[2 * B + t], S[3 * B + t],
+                                          S[4 * B + t], S[5 * B + t], S[6 * B + t],
+                                          S[7 * B + t], order)
+                        O[t], O[B + t], O[2 * B + t] = v[0], v[1], v[2]
+                        O[3 * B + t], O[4 * B + t], O[5 * B + t] = v[3], v[4], v[5]
+                        bad |= v[6]
+                else:
+                    for t in range(m):
+                        v = principal_high(S[t], S[B + t], S[2 * B + t], S[3 * B + t],
+                                           S[4 * B + t], S[5 * B + t], S[6 * B + t],
+                                           S[7 * B + t], inv_n, g0, g1, g2, g3)
+                        O[t], O[B + t], O[2 * B + t] = v[0], v[1], v[2]
+                        O[3 * B + t], O[4 * B + t], O[5 * B + t] = v[3], v[4], v[5]
+                        bad |= v[6]
+                for r in range(6):
+                    row = out[j, r, a : a + m]
+                    for t in range(m):
+                        row[t] = O[r * B + t]
+        return bad
+
+    return fk_blocks, frame_blocks, jacobian_blocks, twist_blocks, cayley_blocks
 
 
-fk_blocks, frame_blocks, jacobian_blocks, twist_blocks = _build(
-    source_stamp(__file__, joints.__file__, _jit.__file__))
+fk_blocks, frame_blocks, jacobian_blocks, twist_blocks, cayley_blocks = _build(
+    source_stamp(__file__, joints.__file__, _jit.__file__, cayley_kernels.__file__))

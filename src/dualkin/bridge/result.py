@@ -68,18 +68,43 @@ class Placements(DualQuaternion):
     non-contiguous views of the FK buffers (they alias them; copy() to detach).
     """
 
-    __slots__ = ()
+    # (buffer (k, 8, ≥n), row indices, n, backend) of placements that are a result's rows:
+    # the compiled Cayley-n conversion then reads them in place
+    __slots__ = ("_rows",)
+
+    @classmethod
+    def _of_rows(cls, rows: np.ndarray, batch: tuple, backend: str):
+        """The placements of buffer rows ``(k, 8, ≥n)``, batch ``(*batch, k)``."""
+        out = _batch_last(rows, batch, 4, cls)
+        object.__setattr__(out, "_rows", (rows, np.arange(rows.shape[0], dtype=np.int64),
+                                          int(np.prod(batch, dtype=np.int64)), backend))
+        return out
 
     def cayley(self, n: int, branch="auto") -> DualVector:
         """Cayley-n coordinates **v** with cay_n(**v**) = the pose (Eq. 46/47/49).
 
         ``branch``: an int 0 … n−1 (principal branch 0: v = tan(α/2n) u with the dual angle
         α and dual axis u) or ``"auto"`` (per pose the branch farthest from its singularity,
-        which is the principal one). Compiled for the principal branch.
+        which is the principal one). Compiled for the principal branch; the placements of
+        a result (``res.placements``) are converted in place, with no copy.
         """
         from ..cayley.fast import cayley_inverse_fast
+        from ..cayley.polynomials import check_order
 
-        return cayley_inverse_fast(DualQuaternion._new(self.real, self.dual), n, branch)
+        rows = getattr(self, "_rows", None)
+        principal = (isinstance(branch, str) and branch == "auto") or (
+            isinstance(branch, (int, np.integer)) and not isinstance(branch, bool) and branch == 0)
+        if rows is None or rows[3] != "numba" or not principal:
+            return cayley_inverse_fast(DualQuaternion._new(self.real, self.dual), n, branch)
+        from ..cayley.fast import _g_series
+        from .engine import kernels, run
+
+        buf, nodes, count, _ = rows
+        n = check_order(n)
+        out = np.empty((nodes.size, 6, count))
+        if any(run(kernels().cayley_blocks, count, count, buf, nodes, n, _g_series(n), out)):
+            return cayley_inverse_fast(DualQuaternion._new(self.real, self.dual), n, branch)
+        return _batch_last(out, self.batch_shape[:-1], 3, DualVector)
 
     def homogeneous(self) -> np.ndarray:
         """Homogeneous matrices ``(*batch, 4, 4)`` (== ``pin.SE3.homogeneous``)."""
@@ -267,7 +292,7 @@ class KinematicsResult:
     @property
     def placements(self) -> Placements:
         """World placements oMᵢ of every joint, batch ``(*batch, njoints)``."""
-        return _batch_last(self._joint_rows(), self.batch_shape, 4, Placements)
+        return Placements._of_rows(self._joint_rows(), self.batch_shape, self.backend)
 
     @property
     def parent_placements(self) -> Placements:
@@ -283,7 +308,7 @@ class KinematicsResult:
     @property
     def frame_placements(self) -> Placements:
         """World placements oM_f of every frame (``data.oMf``), batch ``(*batch, nframes)``."""
-        return _batch_last(self._frame_rows()[0], self.batch_shape, 4, Placements)
+        return Placements._of_rows(self._frame_rows()[0], self.batch_shape, self.backend)
 
     def joint_placement(self, joint) -> Placements:
         """World placement of one joint (name or index), batch ``batch_shape``."""

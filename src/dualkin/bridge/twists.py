@@ -1,4 +1,4 @@
-"""Dual twists ↔ Pinocchio ``Motion`` in its three reference frames (MATH.md §2).
+"""Dual twists ↔ Pinocchio ``Motion`` in its three reference frames (docs/maths.md §2).
 
 With a placement M = (Q, p) of a moving frame and its motion:
 

@@ -12,7 +12,7 @@
 * :class:`Parameterization`, the protocol all members implement.
 
 numpy only. The module object is callable: ``dualkin.cayley(v, n)`` is :func:`cayley`, so the
-public name ``dk.cayley(v, n)`` (DESIGN.md) and the package ``dualkin.cayley`` are one object
+public name ``dk.cayley(v, n)`` (docs/design.md) and the package ``dualkin.cayley`` are one object
 (``import dualkin.cayley as dc; dc.Cayley(3)`` and ``dk.cayley(v, 3)`` both work).
 """
 

@@ -91,6 +91,52 @@ def _not_unit(w, x, y, z, wd, xd, yd, zd, tol):
     return 2 if (off & (tol >= 0.0)) else 0
 
 
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+def principal_low(w, x, y, z, wd, xd, yd, zd, n):
+    """Principal Cayley-n coordinates of r + εs for n ≤ 2: v = q/w (n = 1, the Gibbs vector,
+    Eq. 44) or q/(1 + w) (n = 2, the modified Rodrigues vector, Eq. 39), in dual arithmetic
+    after the canonical sign; a 7-tuple (v, v⁰, flag 1 on the singular set / not finite)."""
+    first = x if x != 0.0 else (y if y != 0.0 else z)
+    f = -1.0 if ((w < 0.0) or (w == 0.0 and first < 0.0)) else 1.0
+    den = f * w if n == 1 else 1.0 + f * w
+    sing = den == 0.0
+    h = 1.0 / (1.0 if sing else den)
+    hd = -(f * wd) * h * h
+    fh = f * h
+    fhd = f * hd
+    finite = abs(h) + abs(hd) < np.inf
+    return (fh * x, fh * y, fh * z, fh * xd + fhd * x, fh * yd + fhd * y, fh * zd + fhd * z,
+            1 if (sing or not finite) else 0)
+
+
+@njit(cache=True, inline="always", fastmath=_FM, error_model="numpy")
+def principal_high(w, x, y, z, wd, xd, yd, zd, inv_n, g0, g1, g2, g3):
+    """The same for n ≥ 3: v = h(θ) **q**, h = tan(θ/n)/sin θ with θ = atan2(|q|, w), and
+    v⁰ = h **q**⁰ + g(θ)(w⟨**q**, **q**⁰⟩ − |**q**|² w⁰) **q**, g = h'/sin θ (its series
+    g0 … g3 in θ² below θ = 0.01)."""
+    first = x if x != 0.0 else (y if y != 0.0 else z)
+    f = -1.0 if ((w < 0.0) or (w == 0.0 and first < 0.0)) else 1.0
+    w = f * w
+    wd = f * wd
+    m2 = x * x + y * y + z * z
+    mr = np.sqrt(m2)
+    th = atan2_nonneg(mr, w)
+    sn, cs = sincos(th * inv_n)
+    tn = sn / cs
+    msafe = mr if mr > 0.0 else 1.0
+    h = tn / msafe if mr > 0.0 else inv_n
+    t2 = th * th
+    gs = g0 + t2 * (g1 + t2 * (g2 + t2 * g3))
+    gc = (mr * inv_n / (cs * cs) - tn * w) / (msafe * msafe * msafe)
+    g = gs if th < _SMALL else gc
+    X = g * (w * (x * xd + y * yd + z * zd) - m2 * wd)
+    fh = f * h
+    fX = f * X
+    finite = abs(h) + abs(X) < np.inf
+    return (fh * x, fh * y, fh * z, fh * xd + fX * x, fh * yd + fX * y, fh * zd + fX * z,
+            0 if finite else 1)
+
+
 def _build(stamp: str):
     """The entry-point kernels, closing over ``stamp`` (their cache key, see the module)."""
 
@@ -239,9 +285,10 @@ def _build(stamp: str):
             bad[blk] = badb
 
     @njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
-    def cayley_inverse_principal(b0, b1, qr, qd, n, g_series, tol, out_r, out_d, bad):
+    def cayley_inverse_principal(b0, b1, qr3, qd3, n, g_series, tol, out_r3, out_d3, bad):
         """Principal-branch Cayley-n coordinates (Eq. 47) of unit dual quaternions
-        ``qr + ε qd`` ``(N, 4)`` into ``out_r``/``out_d`` ``(N, 3)``.
+        ``qr3 + ε qd3`` ``(N, K, 4)`` (any strides: the blocks run over N, K poses each)
+        into ``out_r3``/``out_d3`` ``(N, K, 3)``.
 
         Canonical sign (w > 0, or the first non-zero of x, y, z > 0), then v = h(θ) **q**
         with θ = atan2(|q|, w): h = 1/w (n = 1), 1/(1 + w) (n = 2), tan(θ/n)/sin θ (n ≥ 3),
@@ -255,70 +302,36 @@ def _build(stamp: str):
         if stamp == "":
             return
         prefer_wide_vectors()
-        N = qr.shape[0]
+        N = qr3.shape[0]
         inv_n = 1.0 / n
         g0, g1, g2, g3 = g_series[0], g_series[1], g_series[2], g_series[3]
         S = np.empty(8 * B)
         O = np.empty(6 * B)
-        for blk in range(b0, b1):
+        for blk, j in np.ndindex(b1 - b0, qr3.shape[1]):
+            blk += b0
+            qr, qd, out_r, out_d = qr3[:, j], qd3[:, j], out_r3[:, j], out_d3[:, j]
             s0 = blk * B
             m = min(B, N - s0)
             _load_soa(qr, qd, s0, m, S)
-            badb = 0
+            badb = bad[blk] if j else 0
             if n <= 2:
                 for t in range(m):
                     w, x, y, z = S[t], S[B + t], S[2 * B + t], S[3 * B + t]
                     wd, xd, yd, zd = S[4 * B + t], S[5 * B + t], S[6 * B + t], S[7 * B + t]
                     badb |= _not_unit(w, x, y, z, wd, xd, yd, zd, tol)
-                    first = x if x != 0.0 else (y if y != 0.0 else z)
-                    f = -1.0 if ((w < 0.0) or (w == 0.0 and first < 0.0)) else 1.0
-                    # v = q/w (n = 1, Gibbs) or q/(1 + w) (n = 2), dual division
-                    den = f * w if n == 1 else 1.0 + f * w
-                    sing = den == 0.0
-                    h = 1.0 / (1.0 if sing else den)
-                    hd = -(f * wd) * h * h
-                    fh = f * h
-                    fhd = f * hd
-                    O[0 * B + t] = fh * x
-                    O[1 * B + t] = fh * y
-                    O[2 * B + t] = fh * z
-                    O[3 * B + t] = fh * xd + fhd * x
-                    O[4 * B + t] = fh * yd + fhd * y
-                    O[5 * B + t] = fh * zd + fhd * z
-                    finite = abs(h) + abs(hd) < np.inf
-                    badb |= 1 if (sing or not finite) else 0
+                    v = principal_low(w, x, y, z, wd, xd, yd, zd, n)
+                    O[t], O[B + t], O[2 * B + t] = v[0], v[1], v[2]
+                    O[3 * B + t], O[4 * B + t], O[5 * B + t] = v[3], v[4], v[5]
+                    badb |= v[6]
             else:
                 for t in range(m):
                     w, x, y, z = S[t], S[B + t], S[2 * B + t], S[3 * B + t]
                     wd, xd, yd, zd = S[4 * B + t], S[5 * B + t], S[6 * B + t], S[7 * B + t]
                     badb |= _not_unit(w, x, y, z, wd, xd, yd, zd, tol)
-                    first = x if x != 0.0 else (y if y != 0.0 else z)
-                    f = -1.0 if ((w < 0.0) or (w == 0.0 and first < 0.0)) else 1.0
-                    w = f * w
-                    wd = f * wd
-                    m2 = x * x + y * y + z * z
-                    mr = np.sqrt(m2)
-                    th = atan2_nonneg(mr, w)
-                    sn, cs = sincos(th * inv_n)
-                    tn = sn / cs
-                    msafe = mr if mr > 0.0 else 1.0
-                    h = tn / msafe if mr > 0.0 else inv_n
-                    t2 = th * th
-                    gs = g0 + t2 * (g1 + t2 * (g2 + t2 * g3))
-                    gc = (mr * inv_n / (cs * cs) - tn * w) / (msafe * msafe * msafe)
-                    g = gs if th < _SMALL else gc
-                    dot = x * xd + y * yd + z * zd
-                    X = g * (w * dot - m2 * wd)
-                    fh = f * h
-                    fX = f * X
-                    O[0 * B + t] = fh * x
-                    O[1 * B + t] = fh * y
-                    O[2 * B + t] = fh * z
-                    O[3 * B + t] = fh * xd + fX * x
-                    O[4 * B + t] = fh * yd + fX * y
-                    O[5 * B + t] = fh * zd + fX * z
-                    finite = abs(h) + abs(X) < np.inf
-                    badb |= 0 if finite else 1
+                    v = principal_high(w, x, y, z, wd, xd, yd, zd, inv_n, g0, g1, g2, g3)
+                    O[t], O[B + t], O[2 * B + t] = v[0], v[1], v[2]
+                    O[3 * B + t], O[4 * B + t], O[5 * B + t] = v[3], v[4], v[5]
+                    badb |= v[6]
             _store_aos(O, out_r, out_d, s0, m)
             bad[blk] = badb
 

@@ -4,7 +4,7 @@
   caym_{n/2}(**v**) = (**a** + **v**)^{n/2}(**a** − **v**)^{−n/2} = cay_{n/2}(**v**/**a**) with a dual
   scale **a** = a(Y), Y = **v**·**v** (Re **a** ≠ 0). Its quaternion is the corrected Eq. (62),
   ±q̂ = [p_n(w) + q_n(w) **v**/**a**]/(1 + w²)^{n/2} with w² = Y/**a**², and its tensor the
-  corrected Eq. (65) (MATH.md §4.1): both are evaluated as ``cayley(v / a, n)`` and
+  corrected Eq. (65) (docs/errata.md (formulas wrong as printed)): both are evaluated as ``cayley(v / a, n)`` and
   ``cayley_tensor(v / a, n)``. The inverse is **v** = **a** tan((**α** + 2kπ)/2n)**u** (Eq. 60):
   the Cayley-n branch **w**_k = tan((**α** + 2kπ)/2n)**u** is computed and the radial equation
   **v** = a(**v**·**v**) **w** is solved for **v** (closed forms for the named members, a safeguarded
@@ -20,7 +20,7 @@ Tangent operators (next layer) differentiate through w = **v**/a(Y): ∂**w**/�
 I/a − (2 a′(Y)/a²) **v**⊗**v**, so every member exposes ``a(Y)`` and ``da_dY(Y)`` exactly, as
 dual functions of the dual number Y.
 
-Conventions (DESIGN.md): quaternions (w, x, y, z); a pose is q̂ = r + ε½pr and
+Conventions (docs/design.md): quaternions (w, x, y, z); a pose is q̂ = r + ε½pr and
 **R** = (I + εp̃)Q; coordinates are dual vectors (rotation part + ε translation part).
 """
 

@@ -83,15 +83,17 @@ def _g_series(n: int) -> np.ndarray:
     return np.array([float(x) for x in c])
 
 
-def _run(kernel, N: int, threads: int | None, *args):
-    """Run a block kernel over N poses (``kernel(b0, b1, *args, bad)``); returns ``bad``."""
+def _run(kernel, N: int, threads: int | None, *args, poses_per_item: int = 1):
+    """Run a block kernel over N items of ``poses_per_item`` poses each
+    (``kernel(b0, b1, *args, bad)``); returns ``bad``, one entry per block of items."""
     from .._threads import run_blocks
     from ._fast_kernels import B
 
     bad = np.zeros((N + B - 1) // B, dtype=np.int8)
     first = kernel not in _CALLED
+    min_blocks = max(1, -(-_MIN_BLOCKS // poses_per_item))
     with _compiled.compiling("Cayley-n kernels") if first else contextlib.nullcontext():
-        run_blocks(kernel, bad.size, *args, bad, nthreads=threads, min_blocks=_MIN_BLOCKS)
+        run_blocks(kernel, bad.size, *args, bad, nthreads=threads, min_blocks=min_blocks)
     _CALLED.add(kernel)
     return bad
 
@@ -155,9 +157,13 @@ def cayley_inverse_arrays(real, dual, n: int, *, check: bool = True,
     real = np.asarray(real, dtype=np.float64)
     dual = np.asarray(dual, dtype=np.float64)
     batch = np.broadcast_shapes(real.shape[:-1], dual.shape[:-1])
-    qr = np.ascontiguousarray(np.broadcast_to(real, batch + (4,)).reshape(-1, 4))
-    qd = np.ascontiguousarray(np.broadcast_to(dual, batch + (4,)).reshape(-1, 4))
-    N = qr.shape[0]
+    # (N, K, 4): a short last batch axis (the joints of a robot result, whose arrays are
+    # views with the configurations innermost in memory) is kept apart, so that such views
+    # reach the kernel without a copy; the kernel's blocks run over N
+    K = batch[-1] if len(batch) >= 2 and batch[-1] ** 2 <= int(np.prod(batch)) else 1
+    qr = np.broadcast_to(real, batch + (4,)).reshape(-1, K, 4)
+    qd = np.broadcast_to(dual, batch + (4,)).reshape(-1, K, 4)
+    N = qr.shape[0] * K
     if not _use_kernels(N):
         from ..quaternion import check_unit
         from .transforms import cayley_inverse
@@ -170,20 +176,20 @@ def cayley_inverse_arrays(real, dual, n: int, *, check: bool = True,
     from ..quaternion.dual_quaternion import UNIT_TOLERANCE
     from ._fast_kernels import cayley_inverse_principal
 
-    out_r = np.empty((N, 3))
-    out_d = np.empty((N, 3))
+    out_r = np.empty(qr.shape[:2] + (3,))
+    out_d = np.empty(qr.shape[:2] + (3,))
     # the kernel flags defects from just below the tolerance: check_unit then decides
     tol = UNIT_TOLERANCE * (1.0 - 1e-6) if check else -1.0
-    bad = _run(cayley_inverse_principal, N, threads, qr, qd, n, _g_series(n), tol, out_r,
-               out_d)
+    bad = _run(cayley_inverse_principal, qr.shape[0], threads, qr, qd, n, _g_series(n), tol,
+               out_r, out_d, poses_per_item=K)
     if check and (bad & 2).any():
         from ..quaternion import check_unit
 
-        check_unit(DualQuaternion(qr, qd), "q")  # raises naming the first pose off
+        check_unit(DualQuaternion(qr.reshape(batch + (4,)), qd.reshape(batch + (4,))), "q")
     if (bad & 1).any():
         from .transforms import cayley_inverse
 
-        rows = _rows(bad & 1, N)
+        rows = _rows(bad & 1, qr.shape[0])
         v = cayley_inverse(DualQuaternion(qr[rows], qd[rows]), n, 0)  # raises like the reference
         out_r[rows], out_d[rows] = v.real, v.dual
     return out_r.reshape(batch + (3,)), out_d.reshape(batch + (3,))

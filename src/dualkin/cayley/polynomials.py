@@ -2,9 +2,9 @@
 
 p_n(X) = Re (1 + iX)ⁿ and q_n(X) = Im (1 + iX)ⁿ / X (Eq. 51–52) are polynomials in
 X² = Y. The recursion is p_{n+1} = p_n − Y q_n, q_{n+1} = p_n + q_n, from p_1 = q_1 = 1
-(Lemma 2 *corrected*: the paper prints q_{n+1} = q_n + q_n; MATH.md §4.1).
+(Lemma 2 *corrected*: the paper prints q_{n+1} = q_n + q_n; docs/errata.md (formulas wrong as printed)).
 
-For large n or large |v| the raw polynomials overflow (MATH.md §3.7), so poses use the
+For large n or large |v| the raw polynomials overflow (docs/maths.md §3.7), so poses use the
 normalised pair p̃_n = p_n/N^{n/2}, q̃_n = q_n/N^{n/2} with N = 1 + Y: each step of the
 recursion is then a rotation of (p̃, |v| q̃) by arctan|v| and stays bounded
 (p̃² + Y q̃² = 1 exactly in exact arithmetic).
@@ -70,7 +70,7 @@ def pq_normalized_power(Y, n: int) -> tuple[DualNumber, DualNumber]:
 
     (p̃, |v| q̃) is the unit complex number ((1 + i|v|)/√N)ⁿ, so pairs multiply like complex
     numbers written in Y = |v|²: (p_a, q_a)·(p_b, q_b) = (p_a p_b − Y q_a q_b, p_a q_b + q_a p_b)
-    (the doubling case is p_{2n} = p_n² − Y q_n², q_{2n} = 2 p_n q_n, MATH.md §1.5). Rounding
+    (the doubling case is p_{2n} = p_n² − Y q_n², q_{2n} = 2 p_n q_n, docs/maths.md §1.5). Rounding
     grows like log₂ n instead of n, and nothing overflows (n = 1000, |v| = 10³ is fine).
     """
     n = check_order(n)

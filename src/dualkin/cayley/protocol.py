@@ -12,7 +12,7 @@ Eq. 46/50/57), the caym family :class:`~dualkin.cayley.CaymParameterization`
 (Theorems 15–17) with its five named members of §7, and the exponential coordinates
 :class:`~dualkin.cayley.Euler` (Eq. 25–26).
 
-Conventions (DESIGN.md): quaternions (w, x, y, z); a pose (R, p) is q̂ = r + ε½pr and
+Conventions (docs/design.md): quaternions (w, x, y, z); a pose (R, p) is q̂ = r + ε½pr and
 **R** = (I + εp̃)Q; the dual vector of a coordinate is real part (rotation) + ε dual part.
 """
 

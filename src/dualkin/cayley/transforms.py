@@ -1,10 +1,10 @@
 """The higher-order fractional Cayley transforms cay_{n/2} and their n inverse branches.
 
-Paper §5–§7 and §9 (MATH.md §1.4–§1.5):
+Paper §5–§7 and §9 (docs/maths.md §1.4–§1.5):
 
 * ``cayley(v, n)`` = cay_{n/2}(**v**) = (1 + **v**)^{n/2}(1 − **v**)^{−n/2}
   = [p_n(Y) + q_n(Y) **v**]/N^{n/2} (Eq. 46, 50–52), Y = **v**·**v**, N = 1 + Y; the sign is
-  always + with principal powers (MATH.md §4.2). n = 1 is cay_{1/2} (Eq. 42), n = 2 the
+  always + with principal powers (docs/errata.md (statements that need a qualification)). n = 1 is cay_{1/2} (Eq. 42), n = 2 the
   dual-quaternion Cayley map cay (Eq. 34).
 * ``cayley_tensor(v, n)`` = Δ(cay_{n/2}(**v**)) = I + [2p_nq_n ṽ + 2q_n² ṽ²]/Nⁿ (Eq. 57); n = 1
   is the first-order tensor Cayley map (I + ṽ)(I − ṽ)⁻¹ (Eq. 27, 31).
@@ -32,7 +32,7 @@ on the shell boundaries, i.e. at α = π (where the axis ±**u** is ambiguous) a
 rotation angle nπ) and φ = mπ/n, m ≥ 1 (rotation angle 2mπ, where q_n(Y) = 0 and dcay_n is
 singular). The second kind is what the shadow branches k ≥ 1 meet at α = 0: as a pose tends
 to a pure translation with a lateral offset, the dual part of every shadow grows like 1/α,
-and at α = 0 exactly the shadows are continuous families (MATH.md §4.2, :func:`cayley_inverse`).
+and at α = 0 exactly the shadows are continuous families (docs/errata.md (statements that need a qualification), :func:`cayley_inverse`).
 """
 
 from __future__ import annotations
@@ -237,7 +237,7 @@ def cayley_tensor_first_order(v: DualVector) -> DualTensor:
     """The first-order tensor Cayley map (I + ṽ)(I − ṽ)⁻¹ = I + 2(ṽ + ṽ²)/N (Eq. 27, 30–31).
 
     The N-form needs no |**v**|; its image is every pose except the half-turns (Theorem 8 is
-    not onto, MATH.md §4.2). Equal to ``cayley_tensor(v, 1)``.
+    not onto, docs/errata.md (statements that need a qualification)). Equal to ``cayley_tensor(v, 1)``.
     """
     v = _require_vector(v)
     V = ~v
@@ -447,7 +447,7 @@ def cayley_inverse(q, n: int, branch=0) -> DualVector:
 
     Pure translations (Re α = 0) and the identity: for k ≥ 1 the coordinates of Eq. (49) are a
     continuous family (the moment u⁰ ⊥ u does not enter the pose, and at the identity nor does
-    u; MATH.md §4.2). The member returned is the one of smallest norm, u⁰ = 0:
+    u; docs/errata.md (statements that need a qualification)). The member returned is the one of smallest norm, u⁰ = 0:
     **v**_k = tan(kπ/n) u + ε (d/2n) sec²(kπ/n) u with u = p/‖p‖, d = ‖p‖ — and u = e_z at the
     identity (**v**_k = tan(kπ/n) e_z). Every member maps back to the same pose. As the
     rotation angle α → 0 with a lateral offset, the shadow's dual part grows like

@@ -12,7 +12,7 @@ discovered automatically (:func:`discover`): to add ``dualkin view`` write
 ``dualkin/commands/view.py`` — nothing else needs editing. Keep the module's top level
 light (argparse only) and import the layers it uses (``dualkin.bridge``,
 ``dualkin.robots``, ``dualkin.viz``) inside ``run``, so ``dualkin --help`` stays fast and a
-missing optional dependency only affects its own subcommand. Layering (DESIGN.md,
+missing optional dependency only affects its own subcommand. Layering (docs/design.md,
 tests/test_layering.py): a subcommand never imports ``pinocchio`` or ``meshcat`` itself;
 whatever it needs from Pinocchio goes through a function of ``dualkin.bridge`` or
 ``dualkin.robots`` (e.g. ``dualkin.bridge.validate.pinocchio_frame_reference``), and meshcat

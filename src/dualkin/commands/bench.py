@@ -1,4 +1,4 @@
-"""``dualkin bench``: batched dual FK (compiled kernel) against looped Pinocchio, and more."""
+"""``dualkin bench``: the engine against Pinocchio, side by side (dualkin.bridge.bench)."""
 
 from __future__ import annotations
 
@@ -6,168 +6,196 @@ import argparse
 
 NAME = "bench"
 ORDER = 30
-HELP = "time batched dual FK (with and without velocities) against looped pin.forwardKinematics"
+HELP = "time batched dual FK, Jacobians and Cayley coordinates against looped Pinocchio"
 DESCRIPTION = """\
-Per-configuration time of the batched dual FK of every joint (the numba kernel of
-dualkin.bridge.fast, placements and with --v twists) against pin.forwardKinematics(q) and
-pin.forwardKinematics(q, v) looped from Python, measured side by side in this run
-(interleaved rounds, best of each). Both sides are timed per configuration; 'ratio' is
-Pinocchio / dual (> 1: dual is faster). 'reuse' writes into preallocated result arrays,
-as the chunked driver does; the other column allocates fresh ones (the OS zeroes new
-pages, which at these speeds is a large part of the cost).
+Measures, in this process, the batched dual engine against Pinocchio called in a Python
+loop. Every ratio is Pinocchio / dual (> 1: dual is faster), timed ALTERNATELY (pin, dual,
+pin, dual, ...) and computed per round; a cell shows the median of the per-round ratios
+over --rounds, their range in brackets and the ratio of the best times. Times are medians
+per configuration. The dual side is timed from q as a user calls it (input checks and
+result object included). Kernel compilation is done before (warm-up) and not timed.
 
-Optional tables: --scaling (cost against the number of joints), --flat (cost against N,
-10^3 ... 10^6 through the chunked driver), --big (10^7 configurations in a subprocess:
-wall time and peak memory, with a progress bar), --cayley (Cayley-3 of 10^6 dual
-quaternions against SciPy's MRP), --tangent (the compiled tangent operators dcay_n, dexp and
-their inverses on 10^6 poses against the numpy reference and pin.Jexp6/Jlog6), --agreement
-(kernel vs numpy reference on every model of 'dualkin validate --all'). Timings are noisy on
-a shared machine: compare ratios.
+Tables:
+  FK       every joint, N = --sizes, the robots: dm.forward_kinematics(Q[, V]) into a
+           reused DualData (data = dm.create_data(N)) and into a fresh result, vs
+           pin.forwardKinematics(model, data, q[, v]) looped over the N configurations
+  latency  first robot, reused DualData: one configuration vs one pin call, 8 vs 8
+  Jacobian --jacobian-robots at the largest N: joint_jacobians() vs computeJointJacobians;
+           frame_jacobian(end effector, LOCAL | WORLD | LOCAL_WORLD_ALIGNED) vs
+           computeJointJacobians + updateFramePlacements + getFrameJacobian
+  Cayley   first robot, largest N: res.placements.cayley(3, "auto") of every joint as a
+           multiple of the FK call that made res
+Optional: --compile (first FK call on an empty numba cache, in a subprocess), --tangent
+(dualkin.kinematics.fast.tangent_rows), --agreement (numba vs numpy backend on every model
+of 'dualkin validate --all'). Timings are noisy on a shared machine: compare ratios.
 
 examples:
-  dualkin bench                          # panda, ur5, talos_full, tiago_dual; N = 1 ... 10^5
-  dualkin bench panda --sizes 10000 --rounds 15
-  dualkin bench --scaling --flat --cayley
-  dualkin bench panda --big              # 10^7 configurations, bounded memory
-  dualkin bench --agreement --json bench.json
+  dualkin bench                                  # panda talos_full tiago_dual, N = 10^4
+  dualkin bench panda ur5 --sizes 1000 10000 --rounds 9
+  dualkin bench --compile --agreement --json bench.json
 """
+
+TABLES = ("fk", "latency", "jacobians", "cayley")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("robots", nargs="*", metavar="ROBOT",
-                   help="robot names (default: panda ur5 talos_full tiago_dual)")
-    p.add_argument("--sizes", nargs="+", type=int, metavar="N",
-                   default=[1, 10, 100, 1000, 10000, 100000],
-                   help="batch sizes (default 1 10 100 1000 10000 100000; add 1000000 for 10^6)")
-    p.add_argument("--rounds", type=int, default=7, help="interleaved rounds (best kept, 7)")
-    p.add_argument("--threads", type=int, default=None, help="kernel threads (default: all CPUs)")
-    p.add_argument("--scaling", action="store_true", help="cost against the number of joints")
-    p.add_argument("--flat", action="store_true", help="cost against N (10^3 ... 10^6), chunked")
-    p.add_argument("--big", action="store_true",
-                   help="10^7 configurations (first robot) in a subprocess: time and peak memory")
-    p.add_argument("--big-n", type=int, default=10_000_000, help="N of --big (10^7)")
-    p.add_argument("--cayley", action="store_true", help="Cayley-3 of 10^6 poses vs SciPy MRP")
-    p.add_argument("--tangent", action="store_true",
-                   help="tangent operators of 10^6 poses vs numpy and pin.Jexp6/Jlog6")
+                   help="robots of the FK table (default: panda talos_full tiago_dual); the"
+                        " first also for latency and Cayley")
+    p.add_argument("--sizes", nargs="+", type=int, metavar="N", default=[10_000],
+                   help="batch sizes of the FK table (default 10000); the largest is the N"
+                        " of the Jacobian and Cayley tables")
+    p.add_argument("--rounds", type=int, default=5, help="alternated rounds (default 5)")
+    p.add_argument("--threads", type=int, default=None, help="threads (default: all CPUs)")
+    p.add_argument("--jacobian-robots", nargs="+", metavar="ROBOT",
+                   default=["panda", "talos_full"], help="default: panda talos_full")
+    p.add_argument("--skip", nargs="+", choices=TABLES, default=[], help="tables to leave out")
+    p.add_argument("--compile", action="store_true",
+                   help="compile time: first FK call (panda, 10^4, q and v) on an empty cache")
+    p.add_argument("--tangent", action="store_true", help="tangent operators vs numpy reference")
     p.add_argument("--tangent-poses", type=int, default=1_000_000, metavar="N",
                    help="poses of --tangent (10^6)")
     p.add_argument("--agreement", action="store_true",
-                   help="kernel vs numpy reference on every model of 'validate --all'")
-    p.add_argument("--no-fk", action="store_true", help="skip the main FK table")
+                   help="numba vs numpy backend on every model of 'validate --all'")
     p.add_argument("--json", metavar="FILE", help="also write every table as JSON")
 
 
-def _fmt(x, width=9, prec=1):
-    if isinstance(x, float):
-        return f"{x:{width}.{prec}f}"
-    return f"{x!s:>{width}}"
+def _table(headers, rows, left: int = 1) -> None:
+    """A markdown table, columns padded; the first ``left`` columns left-aligned."""
+    cells = [list(map(str, headers))] + [list(map(str, r)) for r in rows]
+    w = [max(3, *(len(c[i]) for c in cells)) for i in range(len(headers))]
+
+    def line(c):
+        return "| " + " | ".join(x.ljust(w[i]) if i < left else x.rjust(w[i])
+                                 for i, x in enumerate(c)) + " |"
+
+    print(line(cells[0]))
+    print("| " + " | ".join("-" * w[i] if i < left else "-" * (w[i] - 1) + ":"
+                            for i in range(len(w))) + " |")
+    for c in cells[1:]:
+        print(line(c))
+    print(flush=True)
 
 
-def _print_fk(row, header=False):
-    cols = ["robot", "N", "pin_q", "dual_q", "dual_q_reuse", "ratio_q", "ratio_q_reuse",
-            "pin_qv", "dual_qv", "dual_qv_reuse", "ratio_qv", "ratio_qv_reuse"]
-    if header:
-        print("per configuration, ns (ratio = Pinocchio / dual)")
-        print(f"{'robot':<11}" + "".join(f"{c:>14}" for c in cols[1:]), flush=True)
-        return
-    print(f"{row['robot']:<11}" + "".join(_fmt(row[c], 14) for c in cols[1:]), flush=True)
+def _x(x: float) -> str:
+    return f"{x:.2f}" if x < 1 else f"{x:.1f}"
+
+
+def _ratio(r: dict, key: str = "ratio", prefix: str = "") -> str:
+    k = prefix + key
+    return (f"{_x(r[k])} ({_x(r[k + '_min'])}–{_x(r[k + '_max'])};"
+            f" best {_x(r[k + '_best'])})")
+
+
+def _ns(x: float) -> str:
+    return f"{x:.0f}" if x >= 100 else f"{x:.1f}"
 
 
 def run(args) -> int:
     import json
     import platform
+    import time
 
     from ..cli import UsageError
 
-    try:
-        from ..bridge.fast import bench, numba_available, set_threads, threads, warm_up
-    except ImportError as exc:  # pragma: no cover
-        raise UsageError(f"dualkin bench needs the bridge: {exc}") from None
-    if not numba_available():
-        raise UsageError("dualkin bench needs numba: pip install 'dualkin[fast]'")
     if any(n < 1 for n in args.sizes):
         raise UsageError("--sizes must be positive integers")
     if args.rounds < 1:
         raise UsageError(f"--rounds must be ≥ 1, got {args.rounds}")
-    robots = args.robots or list(bench.BENCH_ROBOTS)
+    if args.threads is not None and args.threads < 1:
+        raise UsageError(f"--threads must be ≥ 1, got {args.threads}")
+    if args.tangent and args.tangent_poses < 1:
+        raise UsageError(f"--tangent-poses must be ≥ 1, got {args.tangent_poses}")
+    from .. import _compiled
+
+    if not _compiled.numba_available():
+        raise UsageError("dualkin bench needs numba: pip install numba")
+    from .. import _threads
+    from ..bridge import bench
+    from ..bridge.engine import warm_up
     from ..robots import available
 
+    robots = args.robots or list(bench.BENCH_ROBOTS)
     known = set(available())
-    for r in robots:
+    for r in robots + args.jacobian_robots:
         if r not in known:
             raise UsageError(f"unknown robot '{r}' (see dualkin.robots.available())")
-    if args.threads is not None:
-        set_threads(args.threads)
-    report = {"machine": {"python": platform.python_version(), "threads": threads(),
+    _threads.set_threads(args.threads)
+    n_big, first = max(args.sizes), robots[0]
+    report = {"started": time.strftime("%Y-%m-%d %H:%M:%S"), "rounds": args.rounds,
+              "machine": {"python": platform.python_version(), "threads": _threads.threads(),
                           "cpu": platform.processor() or platform.machine()}}
-    compile_s = warm_up()
-    report["warm_up_seconds"] = compile_s
-    print(f"kernel warm-up (compile or cache load, excluded from timings): "
-          f"{sum(compile_s.values()):.2f} s; threads: {threads()}", flush=True)
-    if not args.no_fk:
-        _print_fk(None, header=True)
-        report["fk"] = bench.fk_rows(robots, args.sizes, rounds=args.rounds, progress=_print_fk)
-    if args.scaling:
-        print("\ncost against the number of joints (kernel, reused arrays, ns per configuration)")
-        print(f"{'model':<12}{'joints':>7}{'q':>10}{'q/joint':>10}{'q,v':>10}{'q,v/joint':>11}")
-        rows = bench.joint_scaling_rows()
-        for r in rows:
-            print(f"{r['model']:<12}{r['njoints']:>7}{r['ns_q']:10.1f}{r['ns_per_joint_q']:10.2f}"
-                  f"{r['ns_qv']:10.1f}{r['ns_per_joint_qv']:11.2f}")
-        report["scaling"] = rows
-    if args.flat:
-        print(f"\ncost against N ({robots[0]}, chunked driver, end-effector kept, ns/config)")
-        print(f"{'N':>10}{'v':>4}{'chunk':>8}{'samples':>8}{'fk':>10}{'fk med':>10}{'total':>10}")
-        rows = []
-        for vel in (False, True):
-            for r in bench.flatness_rows(robots[0], velocities=vel):
-                print(f"{r['N']:>10}{'y' if vel else 'n':>4}{r['chunk']:>8}{r['samples']:>8}"
-                      f"{r['ns_fk']:10.1f}{r['ns_fk_median']:10.1f}{r['ns_total']:10.1f}",
-                      flush=True)
-                rows.append(r)
-        report["flat"] = rows
-    if args.big:
-        print(f"\n{args.big_n:.0e} configurations of {robots[0]} in a subprocess (chunked,"
-              " sampled per chunk, end-effector placement kept)", flush=True)
-        r = bench.peak_memory_big_run(robots[0], args.big_n, progress=True)
-        print(f"  wall {r['seconds']:.1f} s, FK {r['seconds_fk']:.1f} s ({r['ns_fk']:.1f} ns/config),"
-              f" peak RSS {r['maxrss_MB']:.0f} MB (kept {r['kept_MB']:.0f} MB)")
-        report["big"] = r
-    if args.cayley:
-        print("\nCayley-3 of 10^6 dual quaternions vs SciPy MRP of 10^6 rotations (ms)")
-        rows = bench.cayley_rows()
-        for r in rows:
-            print(f"  {r['direction']:<30} dual {r['dual_ms']:8.1f}  scipy {r['scipy_ms']:8.1f}"
-                  f"  dual/scipy {r['ratio']:5.2f}")
+    report["warm_up_seconds"] = warm = warm_up()
+    print(f"warm-up (compile or cache load, not timed): {sum(warm.values()):.2f} s;"
+          f" threads {_threads.threads()}; {args.rounds} alternated rounds; cells: median"
+          " ratio Pinocchio / dual (min–max; best-of)\n", flush=True)
+
+    if "fk" not in args.skip:
+        print("FK of every joint, per configuration (ns); data = reused DualData,"
+              " fresh = new result")
+        rows = bench.fk_rows(robots, args.sizes, rounds=args.rounds)
+        _table(["robot", "N", "pin q", "dual data q", "ratio data q", "dual fresh q",
+                "ratio fresh q", "pin q,v", "dual data q,v", "ratio data q,v",
+                "dual fresh q,v", "ratio fresh q,v"],
+               [[r["robot"], r["N"], _ns(r["pin_q_ns"]),
+                 _ns(r["data_q_dual_ns"]), _ratio(r, prefix="data_q_"),
+                 _ns(r["fresh_q_dual_ns"]), _ratio(r, prefix="fresh_q_"), _ns(r["pin_qv_ns"]),
+                 _ns(r["data_qv_dual_ns"]), _ratio(r, prefix="data_qv_"),
+                 _ns(r["fresh_qv_dual_ns"]), _ratio(r, prefix="fresh_qv_")] for r in rows])
+        report["fk"] = rows
+    if "latency" not in args.skip:
+        print(f"latency, {first}, reused DualData (µs per call: N looped pin calls / one dual"
+              " call)")
+        rows = bench.latency_rows(first, rounds=args.rounds)
+        _table(["robot", "N", "v", "pin µs", "dual µs", "ratio"],
+               [[r["robot"], r["N"], "yes" if r["v"] else "no", f"{r['pin_us']:.2f}",
+                 f"{r['dual_us']:.2f}", _ratio(r)] for r in rows])
+        report["latency"] = rows
+    if "jacobians" not in args.skip:
+        print(f"Jacobians, N = {n_big}, reused DualData, per configuration (ns)")
+        rows = bench.jacobian_rows(args.jacobian_robots, n_big, rounds=args.rounds)
+        _table(["robot", "what", "frame", "N", "pin", "dual", "ratio"],
+               [[r["robot"], r["what"], r["frame"], r["N"], _ns(r["pin_ns"]),
+                 _ns(r["dual_ns"]), _ratio(r)] for r in rows], left=3)
+        report["jacobians"] = rows
+    if "cayley" not in args.skip:
+        print(f"Cayley-3 of every joint, {first}, N = {n_big}: multiple of the FK call"
+              " (reused DualData), per configuration (ns)")
+        rows = bench.cayley_rows(first, n_big, rounds=args.rounds)
+        _table(["robot", "N", "joints", "FK", "Cayley-3", "Cayley / FK"],
+               [[r["robot"], r["N"], r["joints"], _ns(r["fk_ns"]), _ns(r["cayley_ns"]),
+                 _ratio(r, "multiple")] for r in rows])
         report["cayley"] = rows
+    if args.compile:
+        print("compile time: first FK call, panda, 10^4 configurations, q and v, fresh"
+              " subprocess, empty NUMBA_CACHE_DIR", flush=True)
+        r = bench.compile_seconds(threads=args.threads)
+        print(f"  compile {r['compile_s']:.1f} s; cache load (second process)"
+              f" {r['cache_load_s']:.2f} s; the call after {1e3 * r['second_call_s']:.1f} ms;"
+              f" imports and set-up {r['import_and_setup_s']:.1f} s\n", flush=True)
+        report["compile"] = r
     if args.tangent:
-        if args.tangent_poses < 1:
-            raise UsageError(f"--tangent-poses must be ≥ 1, got {args.tangent_poses}")
-        print(f"\ntangent operators of {args.tangent_poses} poses (n = 3), ns per pose;"
-              " peers per call")
-        print(f"{'operator':<16}{'fast':>8}{'numpy':>9}{'speed-up':>10}{'max diff':>10}"
-              f"{'peer':>12}{'peer ns':>9}{'peer/fast':>10}")
+        print(f"tangent operators of {args.tangent_poses} poses (n = 3), ns per pose, best of"
+              f" {min(args.rounds, 3)} rounds; Pinocchio per call", flush=True)
         rows = bench.tangent_rows(args.tangent_poses, rounds=min(args.rounds, 3))
-        for r in rows:
-            peer = (f"{r['peer']:>12}{r['peer_ns']:9.0f}{r['peer_ratio']:10.1f}" if "peer" in r
-                    else f"{'—':>12}{'—':>9}{'—':>10}")
-            print(f"{r['operator']:<16}{r['fast_ns']:8.1f}{r['reference_ns']:9.0f}"
-                  f"{r['speedup']:9.0f}×{r['max_difference']:10.1e}" + peer, flush=True)
+        _table(["operator", "fast", "numpy", "speed-up", "max diff", "peer", "peer ns",
+                "peer / fast"],
+               [[r["operator"], f"{r['fast_ns']:.1f}", _ns(r["reference_ns"]),
+                 f"{r['speedup']:.0f}×", f"{r['max_difference']:.1e}", r.get("peer", "—"),
+                 _ns(r["peer_ns"]) if "peer" in r else "—",
+                 f"{r['peer_ratio']:.1f}" if "peer" in r else "—"] for r in rows])
         report["tangent"] = rows
     if args.agreement:
-        print("\nkernel vs numpy reference (scale-relative max difference)")
-
-        def show(r):
-            if r["status"] != "ok":
-                print(f"  {r['model']:<28} {r['status']}: {r['reason']}", flush=True)
-            else:
-                print(f"  {r['model']:<28} placements {r['placements']:.1e} frames"
-                      f" {r['frames']:.1e} twists {r['twists']:.1e} frame twists"
-                      f" {r['frame_twists']:.1e}", flush=True)
-
-        rows = bench.agreement_rows(progress=show)
-        worst = max((r["max"] for r in rows if r["status"] == "ok"), default=0.0)
-        print(f"  worst: {worst:.2e} over {sum(r['status'] == 'ok' for r in rows)} models")
+        print("numba vs numpy backend, scale-relative max difference (placements, twists)",
+              flush=True)
+        rows = bench.agreement_rows()
+        for r in rows:
+            print(f"  {r['model']:<32} placements {r['placements']:.1e}  twists"
+                  f" {r['twists']:.1e}" if r["status"] == "ok"
+                  else f"  {r['model']:<32} skipped: {r['reason']}")
+        ok = [r for r in rows if r["status"] == "ok"]
+        print(f"  worst {max((r['max'] for r in ok), default=0.0):.2e} over {len(ok)} models"
+              f" ({len(rows) - len(ok)} skipped)\n")
         report["agreement"] = rows
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:

@@ -104,11 +104,11 @@ def run(args) -> int:
             mimic = name.endswith("+mimic")
             targets.append((name[: -len("+mimic")] if mimic else name, mimic))
     _check_names(targets)
-    if backend == "numba":  # compile or load the kernel now, so that no timing includes it
-        from ..bridge.fast import warm_up
+    if backend == "numba":  # compile or load the kernels now, so that no timing includes it
+        from ..bridge.engine import warm_up
 
         if show:
-            print("loading the FK kernel (the first run on a machine compiles it, up to a minute)",
+            print("loading the kernels (the first run on a machine compiles them, ~30 s)",
                   file=sys.stderr, flush=True)
         warm_up()
     width = max(12, max(len(n) + (6 if m else 0) for n, m in targets) + 1)

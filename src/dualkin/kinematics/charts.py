@@ -14,7 +14,7 @@ in a chart far from its singular set:
 * ``"reflect"`` (Euler): the equivalent vector of norm 2π − |α|, **α**′ = **α**(1 − 2π/|**α**|)
   with the dual magnitude — the same dual axis, dual angle **α** − 2π (margin ≥ π afterwards);
 * ``"recenter"`` (single-branch charts, n = 1: the Gibbs vector, orthographic, normal
-  Rodrigues 1 — whose only chart misses the half-turns, Thm 8–11 and MATH.md §4.2): a chart
+  Rodrigues 1 — whose only chart misses the half-turns, Thm 8–11 and docs/errata.md (statements that need a qualification)): a chart
   centred on the current pose, q̂ = cay(**v**) q̂_ref for spatial twists (the spatial twist of
   q̂ is that of cay(**v**), so the equation keeps its form) and q̂ = q̂_ref cay(**v**) for body
   twists, restarting from **v** = 0;

@@ -6,17 +6,17 @@ q = q_n(Y) (Theorem 13, corrected Lemma 2):
 * dcay_n = N⁻ⁿ [ 2pq I + 2q² ṽ + 2 r_n **v**⊗**v** ]   (Eq. 88), r_n = (nNⁿ⁻¹ − pq)/Y;
 * dcay_n⁻¹ = (p/2q) I − ½ṽ + (s_n/(2nq)) **v**⊗**v**   (Eq. 89), s_n = (Nq − np)/Y;
 
-r_n and s_n are polynomials (MATH.md §1.8; :mod:`dualkin.kinematics.polynomials`), so
+r_n and s_n are polynomials (docs/maths.md §1.8; :mod:`dualkin.kinematics.polynomials`), so
 both operators are exact at pure translations (Re **v** = 0) and stable at **v** = 0; they are
 evaluated through the bounded scalars of :func:`~dualkin.kinematics.polynomials.cayley_scalars`.
 
-Conventions (MATH.md §1.8, checked by finite differences in the tests):
+Conventions (docs/maths.md §1.8, checked by finite differences in the tests):
 spatial **ω** = dcay_n **v̇** (Eq. 86), body **ω**_B = dcay_nᵀ **v̇**;
 **v̇** = dcay_n⁻¹ **ω** = dcay_n^{−T} **ω**_B (Eq. 87, 90, 91). The 6×6 block
 [[A, A⁰], [0, A]] of dcay_n maps [v̇⁰; v̇] to the Pinocchio WORLD velocity [v; ω].
 
 dcay_n⁻¹ is singular where q_n = 0 with **v** ≠ 0 — for n ≥ 3 at |Re **v**| = tan(π/n), the
-rotation angle 2π (MATH.md §3.6) — and a ``ValueError`` says so.
+rotation angle 2π (docs/maths.md §3.6) — and a ``ValueError`` says so.
 """
 
 from __future__ import annotations

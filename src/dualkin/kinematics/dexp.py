@@ -9,12 +9,12 @@ For **R** = exp(α̃) with the dual Euler vector **α** = θu + εα⁰ (Eq. 25)
   dexp^{−T} **ω**_B (Eq. 85);
 
 with c₁ = (1 − cos θ)/θ², c₂ = (θ − sin θ)/θ³, c₃ = (1 − (θ/2)cot(θ/2))/θ², each an even
-function of θ² evaluated by its Taylor series near 0 (MATH.md §3.2). At a pure
+function of θ² evaluated by its Taylor series near 0 (docs/maths.md §3.2). At a pure
 translation (Re **α** = 0) c₂ = 1/6 and c₃ = 1/12 exactly and α̃² = 0, so
 dexp = I + ½α̃ and dexp⁻¹ = I − ½α̃ (the limits the paper's (82)/(84) leave as 0/0,
-MATH.md §4.2).
+docs/errata.md (statements that need a qualification)).
 
-Pinocchio (MATH.md §2): ``pin.Jexp6(Motion(α⁰, α))`` is the 6×6 block of dexp_**α**ᵀ,
+Pinocchio (docs/maths.md §2): ``pin.Jexp6(Motion(α⁰, α))`` is the 6×6 block of dexp_**α**ᵀ,
 ``M.action @ pin.Jexp6`` that of dexp_**α**, and ``pin.Jlog6(M)`` that of dexp_**α**^{−T}.
 """
 

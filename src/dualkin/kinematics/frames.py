@@ -1,4 +1,4 @@
-"""The two frames of a dual twist (paper §8, DESIGN.md conventions).
+"""The two frames of a dual twist (paper §8, docs/design.md conventions).
 
 * ``"spatial"``: **ω** = vect(Ṙ**R**ᵀ) = ω + ε(ρ̇ − ω×ρ) (Eq. 69), Pinocchio's WORLD velocity;
 * ``"body"``: **ω**_B = **R**ᵀ**ω** = vect(**R**ᵀṘ) (Corollary 6), Pinocchio's LOCAL velocity.

@@ -9,7 +9,7 @@ For **R**(t) = exp(**α** ũ) with the dual angle **α** = α + εd and the unit
 * **ω**_B = α̇**u** + sin**α** **u̇** − (1 − cos**α**) **u**×**u̇**  (Eq. 80).
 
 Θ is singular where the axis is undefined, Re α ∈ 2πℤ (identity, pure translations and
-full turns, MATH.md §4.2): :func:`natural_invariant_rates` raises a ``ValueError`` there.
+full turns, docs/errata.md (statements that need a qualification)): :func:`natural_invariant_rates` raises a ``ValueError`` there.
 """
 
 from __future__ import annotations

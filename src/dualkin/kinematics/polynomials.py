@@ -1,7 +1,7 @@
 """The polynomials of the Cayley-n tangent operators, evaluated without overflow.
 
 Theorem 20 (Eq. 88/89) divides by |**v**|², which is a zero divisor at pure translations
-(Re **v** = 0) and cancels catastrophically as **v** → 0 (MATH.md §3.1, §3.3). With
+(Re **v** = 0) and cancels catastrophically as **v** → 0 (docs/maths.md §3.1, §3.3). With
 Y = **v**·**v** (a dual number) and N = 1 + Y the two quotients are *polynomials*:
 
 * r_n(Y) = (n N^{n−1} − p_n q_n) / Y   (the **v**⊗**v** coefficient of dcay_n, Eq. 88),
@@ -11,7 +11,7 @@ with p_n, q_n of Theorem 13 (corrected Lemma 2). Their exact integer coefficient
 computed here once per n (:func:`tangent_coefficients`). :func:`cayley_scalars` evaluates
 the four normalised scalars P = p_n/N^{n/2}, Q = q_n/N^{n/2}, r_n/Nⁿ and s_n/N^{n/2} that the
 operators need as dual functions of Y — bounded for every n and |**v**| (no overflow,
-MATH.md §3.7), exact at Y = 0, at a cost independent of n.
+docs/maths.md §3.7), exact at Y = 0, at a cost independent of n.
 """
 
 from __future__ import annotations

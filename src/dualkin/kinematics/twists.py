@@ -8,7 +8,7 @@ A pose is a unit :class:`~dualkin.DualQuaternion` or an orthogonal
 :class:`~dualkin.DualTensor`; its rate is an object of the same type and batch shape.
 Twists are :class:`~dualkin.DualVector` ω + εv (angular + ε·linear). In Pinocchio's
 terms the spatial twist is the WORLD velocity and the body twist the LOCAL velocity
-(MATH.md §2; conversions in :mod:`dualkin.bridge.twists`).
+(docs/maths.md §2; conversions in :mod:`dualkin.bridge.twists`).
 """
 
 from __future__ import annotations

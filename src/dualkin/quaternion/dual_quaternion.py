@@ -1,6 +1,6 @@
 """Dual quaternions q̂ = r + εs, batched; paper §4, Eq. (20)–(23).
 
-Conventions (DESIGN.md): components (w, x, y, z); Hamilton product; active rotation.
+Conventions (docs/design.md): components (w, x, y, z); Hamilton product; active rotation.
 The unit dual quaternion of a pose (R, p) is q̂ = r + ε½ p r (Theorem 5 with ρ = p, the
 spatial-frame translation), so Δ(q̂) = (I + εp̃)Q (Eq. 24, Theorem 2).
 """
@@ -283,7 +283,7 @@ class DualQuaternion(DualBase):
     def euler_vector(self) -> DualVector:
         """The dual Euler vector **α** of the pose, rotation angle in [0, π] (Eq. 25–26).
 
-        **α** = 2 log(±q̂) with the sign making Re w ≥ 0. Matches ``pin.log6`` (MATH.md §2).
+        **α** = 2 log(±q̂) with the sign making Re w ≥ 0. Matches ``pin.log6`` (docs/maths.md §2).
         """
         flip = np.where(self.real[..., 0] < 0, -1.0, 1.0)[..., None]
         q = DualQuaternion._new(self.real * flip, self.dual * flip)

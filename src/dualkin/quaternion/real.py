@@ -74,7 +74,7 @@ def from_rotation_matrix(Q: np.ndarray) -> np.ndarray:
 
     Shepperd's method: the largest of (w², x², y², z²) is found from the diagonal and the
     trace and the others follow from off-diagonal sums, so it is accurate at every angle,
-    half-turns included (MATH.md §3.4).
+    half-turns included (docs/maths.md §3.4).
     """
     m00, m11, m22 = Q[..., 0, 0], Q[..., 1, 1], Q[..., 2, 2]
     tr = m00 + m11 + m22

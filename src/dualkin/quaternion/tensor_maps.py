@@ -133,10 +133,10 @@ def dual_tensor_from_euler_vector(alpha: DualVector) -> DualTensor:
 def natural_invariants_from_euler_vector(alpha: DualVector) -> tuple[DualNumber, DualVector]:
     """(α + εd, u + εu⁰) from the dual Euler vector **α** = θu + ε(d u + θu⁰) (Theorem 3).
 
-    Edge cases (MATH.md §1, §4.2): for θ = 0 and ρ ≠ 0 (pure translation) u = ρ/‖ρ‖,
+    Edge cases (docs/maths.md §1, §4.2): for θ = 0 and ρ ≠ 0 (pure translation) u = ρ/‖ρ‖,
     d = ‖ρ‖, u⁰ = 0; for the identity u = (0, 0, 1) by convention and d = 0. At θ = π
     either sign of u is valid; the one returned comes from the canonical quaternion sign.
-    u⁰ grows like |ρ⊥|/θ as θ → 0 (the axis runs off to infinity; MATH.md §3.5).
+    u⁰ grows like |ρ⊥|/θ as θ → 0 (the axis runs off to infinity; docs/maths.md §3.5).
     """
     a, a0 = alpha.real, alpha.dual
     theta = np.linalg.norm(a, axis=-1)
