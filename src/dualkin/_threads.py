@@ -87,19 +87,41 @@ def run_blocks(kernel, nblocks: int, *args, nthreads: int | None = None,
                min_blocks: int = 1) -> list:
     """Run ``kernel(b0, b1, *args)`` over blocks ``0 … nblocks − 1`` on up to ``nthreads``.
 
-    Each thread gets a contiguous range of at least ``min_blocks`` blocks; with one range the
-    call runs on the calling thread alone. Returns the kernel's return values, one per
-    range; exceptions raised by any range are re-raised.
+    The blocks are cut into contiguous pieces of at least ``min_blocks`` blocks, a few per
+    thread, that the calling thread and the pool's threads take in turn: the caller starts
+    at once and a helper that the OS wakes late only takes what is left (pieces no helper
+    has started when the caller runs out are cancelled, so the call never waits for a
+    thread to wake up). With one piece the call runs on the calling thread alone. Returns
+    the kernel's return values, one per piece; exceptions raised by a piece are re-raised.
     """
     nt = threads() if nthreads is None else int(nthreads)
-    nt = max(1, min(nt, nblocks // max(1, min_blocks)))
-    if nt == 1:
+    pieces = max(1, min(_PIECES_PER_THREAD * nt, nblocks // max(1, min_blocks)))
+    if nt == 1 or pieces == 1:
         return [kernel(0, nblocks, *args)]
-    bounds = [nblocks * k // nt for k in range(nt + 1)]
+    bounds = [nblocks * k // pieces for k in range(pieces + 1)]
+    claim = iter(range(pieces)).__next__  # (taken under the GIL: one piece per call)
+    results = [None] * pieces
+
+    def work():
+        for k in iter(lambda: next_piece(), None):
+            results[k] = kernel(bounds[k], bounds[k + 1], *args)
+
+    def next_piece():
+        try:
+            return claim()
+        except StopIteration:
+            return None
+
     pool = _executor(nt - 1)
-    futures = [pool.submit(kernel, bounds[k], bounds[k + 1], *args) for k in range(1, nt)]
+    helpers = [pool.submit(work) for _ in range(min(nt, pieces) - 1)]
     try:
-        first = kernel(bounds[0], bounds[1], *args)
+        work()
     finally:
-        rest = [f.result() for f in futures]
-    return [first] + rest
+        for f in helpers:
+            if not f.cancel():
+                f.result()
+    return results
+
+
+#: pieces per thread in :func:`run_blocks` (a late thread then costs at most a piece)
+_PIECES_PER_THREAD = 4

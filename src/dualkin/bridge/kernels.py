@@ -243,23 +243,49 @@ def _w8(W, o, t):
             W[_u(o + 7 * R + t)])
 
 
+@njit(inline="always", **_OPTS)
+def _a8(X, PE, t):
+    """A = c₀ (P⊗E₀) + c₁ (P⊗E₁) of a node with a two-term basis (revolute, prismatic)."""
+    c0, c1 = X[_u(t)], X[_u(R + t)]
+    return (c0 * PE[0] + c1 * PE[8], c0 * PE[1] + c1 * PE[9], c0 * PE[2] + c1 * PE[10],
+            c0 * PE[3] + c1 * PE[11], c0 * PE[4] + c1 * PE[12], c0 * PE[5] + c1 * PE[13],
+            c0 * PE[6] + c1 * PE[14], c0 * PE[7] + c1 * PE[15])
+
+
+@njit(inline="always", **_OPTS)
+def _product_real(W, op, oi, A, t):
+    x = _qmul(W[_u(op + t)], W[_u(op + R + t)], W[_u(op + 2 * R + t)], W[_u(op + 3 * R + t)],
+              A[0], A[1], A[2], A[3])
+    W[_u(oi + t)], W[_u(oi + R + t)], W[_u(oi + 2 * R + t)], W[_u(oi + 3 * R + t)] = x
+
+
+@njit(inline="always", **_OPTS)
+def _product_dual(W, op, oi, A, t):
+    P = _w8(W, op, t)
+    d1 = _qmul(P[0], P[1], P[2], P[3], A[4], A[5], A[6], A[7])
+    d2 = _qmul(P[4], P[5], P[6], P[7], A[0], A[1], A[2], A[3])
+    W[_u(oi + 4 * R + t)] = d1[0] + d2[0]
+    W[_u(oi + 5 * R + t)] = d1[1] + d2[1]
+    W[_u(oi + 6 * R + t)] = d1[2] + d2[2]
+    W[_u(oi + 7 * R + t)] = d1[3] + d2[3]
+
+
 @njit(**_OPTS)
-def _placement_rows(W, op, oi, X, m):
-    """oMᵢ = oM_parent ⊗ A (Eq. 21): the real part, then the dual part (fewer rows a loop)."""
+def _placement_rows(W, op, oi, X, PE, kb, m):
+    """oMᵢ = oM_parent ⊗ A (Eq. 21): the real part, then the dual part (fewer rows a loop).
+    A node with a two-term basis forms A from its two coefficient rows in the same loops
+    (no rows of A), any other reads the A rows of X (:func:`_local_rows`)."""
     prefer_wide_vectors()
-    for t in range(m):
-        x = _qmul(W[_u(op + t)], W[_u(op + R + t)], W[_u(op + 2 * R + t)], W[_u(op + 3 * R + t)],
-                  X[_u(_A + t)], X[_u(_A + R + t)], X[_u(_A + 2 * R + t)], X[_u(_A + 3 * R + t)])
-        W[_u(oi + t)], W[_u(oi + R + t)], W[_u(oi + 2 * R + t)], W[_u(oi + 3 * R + t)] = x
-    for t in range(m):
-        P = _w8(W, op, t)
-        A = _w8(X, _A, t)
-        d1 = _qmul(P[0], P[1], P[2], P[3], A[4], A[5], A[6], A[7])
-        d2 = _qmul(P[4], P[5], P[6], P[7], A[0], A[1], A[2], A[3])
-        W[_u(oi + 4 * R + t)] = d1[0] + d2[0]
-        W[_u(oi + 5 * R + t)] = d1[1] + d2[1]
-        W[_u(oi + 6 * R + t)] = d1[2] + d2[2]
-        W[_u(oi + 7 * R + t)] = d1[3] + d2[3]
+    if kb <= 2:
+        for t in range(m):
+            _product_real(W, op, oi, _a8(X, PE, t), t)
+        for t in range(m):
+            _product_dual(W, op, oi, _a8(X, PE, t), t)
+    else:
+        for t in range(m):
+            _product_real(W, op, oi, _w8(X, _A, t), t)
+        for t in range(m):
+            _product_dual(W, op, oi, _w8(X, _A, t), t)
 
 
 @njit(inline="always", **_OPTS)
@@ -295,25 +321,47 @@ def _subspace_rows(kind, prm, QT, oq, VT, ov, X, m):
 
 
 @njit(**_OPTS)
-def _twist_rows(W, op, oi, X, m):
-    """vᵢ = Δ(A)ᵀ v_parent + S(q) q̇: the angular part, then the linear part."""
+def _twist_rows(W, op, oi, X, PE, kb, m):
+    """vᵢ = Δ(A)ᵀ v_parent + S(q) q̇: the angular part, then the linear part (A as in
+    :func:`_placement_rows`)."""
     prefer_wide_vectors()
     tp = op + 8 * R
     ti = oi + 8 * R
     for t in range(m):
-        rw, rx, ry, rz = X[_u(_A + t)], X[_u(_A + R + t)], X[_u(_A + 2 * R + t)], \
-            X[_u(_A + 3 * R + t)]
-        o = _act_inv((rw, rx, ry, rz, 0.0, 0.0, 0.0, 0.0), W[_u(tp + t)], W[_u(tp + R + t)],
-                     W[_u(tp + 2 * R + t)], 0.0, 0.0, 0.0)
+        A = _a8(X, PE, t) if kb <= 2 else _w8(X, _A, t)
+        o = _act_inv((A[0], A[1], A[2], A[3], 0.0, 0.0, 0.0, 0.0), W[_u(tp + t)],
+                     W[_u(tp + R + t)], W[_u(tp + 2 * R + t)], 0.0, 0.0, 0.0)
         W[_u(ti + t)] = o[0] + X[_u(_S + t)]
         W[_u(ti + R + t)] = o[1] + X[_u(_S + R + t)]
         W[_u(ti + 2 * R + t)] = o[2] + X[_u(_S + 2 * R + t)]
     for t in range(m):
-        o = _act_inv(_w8(X, _A, t), W[_u(tp + t)], W[_u(tp + R + t)], W[_u(tp + 2 * R + t)],
+        A = _a8(X, PE, t) if kb <= 2 else _w8(X, _A, t)
+        o = _act_inv(A, W[_u(tp + t)], W[_u(tp + R + t)], W[_u(tp + 2 * R + t)],
                      W[_u(tp + 3 * R + t)], W[_u(tp + 4 * R + t)], W[_u(tp + 5 * R + t)])
         W[_u(ti + 3 * R + t)] = o[3] + X[_u(_S + 3 * R + t)]
         W[_u(ti + 4 * R + t)] = o[4] + X[_u(_S + 4 * R + t)]
         W[_u(ti + 5 * R + t)] = o[5] + X[_u(_S + 5 * R + t)]
+
+
+@njit(**_OPTS)
+def _transpose(flat, o, width, m, T, F):
+    """T[r·R + t] = flat[o + t·width + r]: a block of ``(m, width)`` rows, transposed; F[t]
+    accumulates 0·x, which stays 0 only if every x is finite."""
+    prefer_wide_vectors()
+    for r in range(width):
+        for t in range(m):
+            x = flat[_u(o + t * width + r)]
+            T[_u(r * R + t)] = x
+            F[_u(t)] += 0.0 * x
+
+
+@njit(**_OPTS)
+def _not_finite(F, m):
+    """Whether some F[t] is not 0 (a NaN or an infinity went into it)."""
+    bad = 0
+    for t in range(m):
+        bad |= F[_u(t)] != 0.0
+    return bad != 0
 
 
 @njit(inline="always")
@@ -378,12 +426,17 @@ def _screw_column(S, s0, s1, s2, s3, s4, s5, reference, m):
 
 
 @njit(**_OPTS)
-def _add_column(JF, S, base, row_stride, m):
-    """Add the column rows of S (ω; v) to a Jacobian column, rows [v; ω] ``row_stride`` apart."""
+def _put_column(JF, S, base, row_stride, m, add):
+    """Store (or add) the column rows of S (ω; v) into a Jacobian column, rows [v; ω]
+    ``row_stride`` apart."""
     for r in range(6):
         o = base + ((r + 3) % 6) * row_stride
-        for t in range(m):
-            JF[_u(o + t)] += S[_u(16 * R + r * R + t)]
+        if add:
+            for t in range(m):
+                JF[_u(o + t)] += S[_u(16 * R + r * R + t)]
+        else:
+            for t in range(m):
+                JF[_u(o + t)] = S[_u(16 * R + r * R + t)]
 
 
 def _build(stamp: str):
@@ -413,6 +466,8 @@ def _build(stamp: str):
         cap = out_dq.shape[2]
         OD = out_dq.reshape(-1)
         OT = out_tw.reshape(-1)
+        QF = q.reshape(-1)
+        VF = v.reshape(-1)
         size = scratch_size(nn, nq, nv)
         if scratch.size < size:  # (a thread's part of a large call: a scratch of its own)
             scratch = new_scratch(nn, nq, nv)
@@ -426,21 +481,11 @@ def _build(stamp: str):
             m = min(B, n - a)
             flag = 0
             # --- the block's q and v, transposed; NaN/inf; unit blocks -------------------
-            for t in range(m):
-                F[t] = 0.0
-            for r in range(nq):
-                for t in range(m):
-                    x = q[a + t, r]
-                    QT[_u(r * R + t)] = x
-                    F[t] += 0.0 * x
-            for r in range(nv if with_v else 0):
-                for t in range(m):
-                    x = v[a + t, r]
-                    VT[_u(r * R + t)] = x
-                    F[t] += 0.0 * x
-            for t in range(m):
-                if F[t] != 0.0:
-                    flag |= 1
+            F[:m] = 0.0
+            _transpose(QF, a * nq, nq, m, QT, F)
+            _transpose(VF, a * nv, nv if with_v else 0, m, VT, F)
+            if _not_finite(F, m):
+                flag |= 1
             for u in range(units.shape[0]):
                 if _normalise(QT, units[u, 0] * R, units[u, 1], m, unit_tol):
                     flag |= 2
@@ -454,8 +499,10 @@ def _build(stamp: str):
                 op = p * _ROWS * R
                 prm = reals[i, 64:]
                 flag |= _coefficient_rows(kind, mode, prm, QT, oq, X, m)
-                _local_rows(reals[i, :64], kb, X, m)
-                _placement_rows(W, op, oi, X, m)
+                PE = reals[i, :64]
+                if kb > 2:
+                    _local_rows(PE, kb, X, m)
+                _placement_rows(W, op, oi, X, PE, kb, m)
                 for r in range(8):
                     base = (i * 8 + r) * cap + a
                     for t in range(m):
@@ -463,7 +510,7 @@ def _build(stamp: str):
                 if not with_v:
                     continue
                 _subspace_rows(kind, prm, QT, oq, VT, ov, X, m)
-                _twist_rows(W, op, oi, X, m)
+                _twist_rows(W, op, oi, X, PE, kb, m)
                 for r in range(6):
                     base = (i * 6 + r) * cap + a
                     for t in range(m):
@@ -508,8 +555,8 @@ def _build(stamp: str):
         return 0
 
     @njit(cache=True, nogil=True, **_OPTS)
-    def jacobian_blocks(b0, b1, n, q, ints, reals, node_dq, nodes, express, reference,
-                        extended, out):
+    def jacobian_blocks(b0, b1, n, q, ints, reals, node_dq, nodes, adds, zero_cols, express,
+                        reference, extended, out):
         """Jacobian columns ``out (6, ncols, ≥n)``, rows [v; ω] (Pinocchio's order).
 
         Column of dof j of every node in ``nodes``: its WORLD screw Δ(oM_node) S e_j
@@ -517,7 +564,9 @@ def _build(stamp: str):
         every node has its own, Pinocchio's ``nvExtended`` layout); then expressed at the
         placements ``express (8, ≥n)``: ``reference`` 0 WORLD, 1 LOCAL (Δ(X)ᵀ), 2
         LOCAL_WORLD_ALIGNED (v + ω × p_X). One-dof nodes (a constant screw) take one
-        vectorised loop per node; the others evaluate S(q) e_j per configuration.
+        vectorised loop per node; the others evaluate S(q) e_j per configuration. A node
+        with ``adds[k]`` adds its columns to those already written (a mimic node), the others
+        store theirs; the columns ``zero_cols`` that no node writes are zeroed.
         """
         if stamp == "":
             return 0
@@ -529,10 +578,11 @@ def _build(stamp: str):
         for blk in range(b0, b1):
             a = blk * B
             m = min(B, n - a)
-            for rc in range(6 * ncols):
-                base = rc * cap + a
-                for t in range(m):
-                    JF[_u(base + t)] = 0.0
+            for c in zero_cols:
+                for r in range(6):
+                    base = (r * ncols + c) * cap + a
+                    for t in range(m):
+                        JF[_u(base + t)] = 0.0
             _copy_rows(express, a, m, S, 8 * R)
             for i in nodes:
                 kind, iq, nvk = ints[i, 0], max(ints[i, 2], 0), ints[i, 6]
@@ -542,7 +592,7 @@ def _build(stamp: str):
                 if kind >= 1 and kind <= _ONE_DOF_MAX:
                     sc = _one_dof_subspace(kind, prm, 1.0)
                     _screw_column(S, sc[0], sc[1], sc[2], sc[3], sc[4], sc[5], reference, m)
-                    _add_column(JF, S, col0 * cap + a, ncols * cap, m)
+                    _put_column(JF, S, col0 * cap + a, ncols * cap, m, adds[i])
                     continue
                 for j in range(nvk):
                     e = (1.0 if j == 0 else 0.0, 1.0 if j == 1 else 0.0, 1.0 if j == 2 else 0.0,
@@ -556,7 +606,7 @@ def _build(stamp: str):
                                     s[4], s[5], reference)
                         for r in range(6):
                             S[_u(16 * R + r * R + t)] = w[r]
-                    _add_column(JF, S, (col0 + j) * cap + a, ncols * cap, m)
+                    _put_column(JF, S, (col0 + j) * cap + a, ncols * cap, m, adds[i])
         return 0
 
     @njit(cache=True, nogil=True, **_OPTS)

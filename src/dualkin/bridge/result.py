@@ -265,6 +265,19 @@ class KinematicsResult:
 
         return self._cached(key, compute)
 
+    def _one_frame_rows(self, f: int) -> np.ndarray:
+        """Placement rows ``(8, n)`` of frame f (all frames' if computed, else this one's)."""
+        for key in (("frames", True), ("frames", False)):
+            if key in self._cache:
+                return self._cache[key][0][f]
+        if self.backend == "numpy":
+            return self._frame_rows()[0][f]
+        dm = self.model
+        out = np.empty((1, 8, self._n))
+        self._run("frame_blocks", self._node_dq, self._node_dq, dm.frames_node[f : f + 1],
+                  dm.frames_placement[f : f + 1], out, _EMPTY3)
+        return out[0]
+
     def _expressed(self, key, dq_rows, tw_rows, ref: str) -> np.ndarray:
         """LOCAL twist rows re-expressed in WORLD (Δ(X) v) or LOCAL_WORLD_ALIGNED (R ω, R v)."""
         if ref == "local":
@@ -363,9 +376,11 @@ class KinematicsResult:
             from .engine import _packed
 
             ints, reals, _, _ = _packed(dm)
-            J = np.empty((6, dm.nv_extended if extended else dm.nv, self._n))
-            self._run("jacobian_blocks", self._q2, ints, reals, self._node_dq, nodes, express,
-                      _CODES[ref], extended, J)
+            ncols = dm.nv_extended if extended else dm.nv
+            adds, zero_cols = _column_writers(dm, nodes, extended, ncols)
+            J = np.empty((6, ncols, self._n))
+            self._run("jacobian_blocks", self._q2, ints, reals, self._node_dq, nodes, adds,
+                      zero_cols, express, _CODES[ref], extended, J)
         return J
 
     def _finish(self, J: np.ndarray, form: str):
@@ -410,7 +425,7 @@ class KinematicsResult:
         dm = self.model
         f = dm.frame_id(frame)
         ref = reference_name(reference)
-        express = self._frame_rows()[0][f] if ref != "world" else self._node_dq[0]
+        express = self._one_frame_rows(f) if ref != "world" else self._node_dq[0]
         return self._finish(self._jacobian(self._support(int(dm.frames_node[f])), express,
                                            ref, False), form)
 
@@ -467,6 +482,20 @@ class KinematicsResult:
 
 
 _EMPTY3 = np.zeros((0, 6, 0))
+
+
+def _column_writers(dm, nodes: np.ndarray, extended: bool, ncols: int):
+    """``(adds (n_nodes,) int8, zero_cols)`` for the Jacobian kernel: a node whose columns an
+    earlier node of ``nodes`` already wrote (a mimic node and its mimicked joint) adds to
+    them; columns that no node writes are zeroed."""
+    written = np.zeros(ncols, dtype=bool)
+    adds = np.zeros(dm.n_nodes, dtype=np.int8)
+    for k in nodes:
+        start = int(dm.nodes_ext_v[k] if extended else dm.nodes_idx_v[k])
+        cols = slice(start, start + int(dm.nodes_nv[k]))
+        adds[k] = bool(written[cols].any())
+        written[cols] = True
+    return adds, np.flatnonzero(~written).astype(np.int64)
 
 
 def array_from_dual(cols: DualVector) -> np.ndarray:
