@@ -210,20 +210,22 @@ def test_a_wrong_kernel_result_in_any_chunk_fails(panda_model, monkeypatch):
 
     n, target = 200, 190
     q_bad = V._Samples(panda_model, n, 0, True).rows(target, target + 1)[0][0]
-    real = engine.run
-    fk_blocks = engine.kernels().fk_blocks
+    real = engine._packed
 
-    def wrong(kernel, m, *args):
-        out = real(kernel, m, *args)
-        if kernel is fk_blocks:  # (q, v, ints, reals, units, tol, node_dq, node_tw, flags)
-            q2, v2, node_dq, node_tw = args[0], args[1], args[6], args[7]
+    def packed(dm):  # the model's FK kernel, wrapped to corrupt one configuration's result
+        fk, *rest = real(dm)
+
+        def wrong(b0, b1, q2, v2, ints, reals, units, tol, node_dq, node_tw, *more):
+            out = fk(b0, b1, q2, v2, ints, reals, units, tol, node_dq, node_tw, *more)
             hit = np.flatnonzero(np.all(q2 == q_bad, axis=1))
             node_dq[5, 6, hit] += 1e-9  # a translation component of node 5
             if v2.size:
                 node_tw[3, 1, hit] += 1e-6  # an angular-velocity component of node 3
-        return out
+            return out
 
-    monkeypatch.setattr(engine, "run", wrong)
+        return (wrong, *rest)
+
+    monkeypatch.setattr(engine, "_packed", packed)
     rep = V.validate_model(panda_model, "panda", samples=n, chunk_size=64, backend="numba",
                            jacobians=False)
     assert rep.status == "FAIL" and rep.chunks == 4

@@ -77,10 +77,10 @@ def run(kernel, n: int, *args) -> list:
     :data:`PARALLEL_MIN`, else shared by :func:`dualkin._threads.run_blocks`. Returns the
     kernel's return values, one per thread."""
     nblocks = -(-n // BLOCK)
-    if kernel not in _FIRST:  # the first call in a process compiles or loads the cache
+    if id(kernel) not in _FIRST:  # the first call in a process compiles or loads the cache
         with _compiled.compiling("the kinematics kernels"):
             out = _threads.run_blocks(kernel, nblocks, *args, nthreads=1)
-        _FIRST.add(kernel)
+        _FIRST.add(id(kernel))
         return out
     if n < PARALLEL_MIN:
         return [kernel(0, nblocks, *args)]
@@ -88,22 +88,22 @@ def run(kernel, n: int, *args) -> list:
 
 
 def _packed(dm):
-    """The kernels' arrays of a model, made once and kept on it."""
+    """``(FK kernel, ints, reals, units, unit tolerance)`` of a model, made once, kept on it."""
     packed = dm.__dict__.get("_packed")
     if packed is None:
         from .model import UNIT_BLOCK_TOLERANCE
 
         ints, reals = kernels().pack(dm)
         units = np.array([(s, n) for s, n, _, _ in dm.unit_blocks], dtype=np.int64)
-        packed = dm.__dict__["_packed"] = (ints, reals, units.reshape(-1, 2),
-                                           UNIT_BLOCK_TOLERANCE)
+        packed = dm.__dict__["_packed"] = (kernels().fk_blocks, ints, reals,
+                                           units.reshape(-1, 2), UNIT_BLOCK_TOLERANCE)
     return packed
 
 
 def _rows(x, size: int):
     """x as a C-contiguous float64 ``(n, size)`` array when that needs no conversion, else None."""
-    if type(x) is np.ndarray and x.dtype is _F64 and x.flags.c_contiguous and x.ndim \
-            and x.shape[-1] == size:
+    if x.__class__ is np.ndarray and x.dtype is _F64 and x.ndim and x.shape[-1] == size \
+            and x.flags.c_contiguous:
         return x if x.ndim == 2 else x.reshape(-1, size)
     return None
 
@@ -114,7 +114,7 @@ _NO_SCRATCH = np.zeros(0)
 
 def forward_kinematics(dm, q, v=None, *, data=None, backend="auto", non_unit="warn"):
     """See :meth:`dualkin.bridge.DualModel.forward_kinematics`."""
-    be = resolve_backend(backend)
+    be = "numba" if backend == "auto" and _compiled._FOUND else resolve_backend(backend)
     if non_unit != "warn" and non_unit != "raise":
         raise ValueError(f"non_unit must be 'warn' or 'raise', got {non_unit!r}")
     q2 = _rows(q, dm.nq)
@@ -140,7 +140,7 @@ def forward_kinematics(dm, q, v=None, *, data=None, backend="auto", non_unit="wa
         data.check(dm, n, with_v)
         node_dq, node_tw, flags = data.node_placements, data.node_twists, data.flags
         if be == "numba" and n < PARALLEL_MIN:  # (one thread: a scratch must not be shared)
-            scratch = data.__dict__.get("_scratch")
+            scratch = data._scratch
             if scratch is None:  # (made on the first call with the compiled backend)
                 scratch = data._scratch = kernels().new_scratch(dm.n_nodes, dm.nq, dm.nv)
     if be == "numpy":
@@ -149,10 +149,14 @@ def forward_kinematics(dm, q, v=None, *, data=None, backend="auto", non_unit="wa
         if with_v:
             node_tw[1:, :, :n] = tw[1:]
     elif n:
-        ints, reals, units, tol = _packed(dm)
-        seen = run(kernels().fk_blocks, n, q2, v2 if with_v else _NO_V, ints, reals, units, tol,
-                   node_dq, node_tw if with_v else node_dq, flags, scratch)
-        if any(seen):
+        fk, ints, reals, units, tol = _packed(dm)
+        args = (q2, v2 if with_v else _NO_V, ints, reals, units, tol, node_dq,
+                node_tw if with_v else node_dq, flags, scratch)
+        if n < PARALLEL_MIN and id(fk) in _FIRST:  # (a small call: no more than the kernel)
+            seen = fk(0, -(-n // BLOCK), *args)
+        else:
+            seen = max(run(fk, n, *args))
+        if seen:
             _report(dm, q2, v2, batch, non_unit, flags, node_dq, node_tw)
     return KinematicsResult(dm, batch, q2, v2, node_dq, node_tw if with_v else None, be)
 

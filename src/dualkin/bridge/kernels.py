@@ -175,6 +175,21 @@ def _normalise(QT, o, length, m, tol):
     return off
 
 
+@njit(inline="always")
+def _params(reals, i):
+    """Node i's parameter row as a tuple (:data:`dualkin.bridge.joints.PARAMETERS`)."""
+    return (reals[i, 64], reals[i, 65], reals[i, 66], reals[i, 67], reals[i, 68], reals[i, 69],
+            reals[i, 70], reals[i, 71], reals[i, 72], reals[i, 73], reals[i, 74], reals[i, 75])
+
+
+@njit(inline="always")
+def _two_terms(reals, i):
+    """P ⊗ E₀ and P ⊗ E₁ of node i as a 16-tuple (what a two-term basis needs)."""
+    return (reals[i, 0], reals[i, 1], reals[i, 2], reals[i, 3], reals[i, 4], reals[i, 5],
+            reals[i, 6], reals[i, 7], reals[i, 8], reals[i, 9], reals[i, 10], reals[i, 11],
+            reals[i, 12], reals[i, 13], reals[i, 14], reals[i, 15])
+
+
 @njit(inline="always", **_OPTS)
 def _one_dof_rows(kind, mode, prm, QT, oq, X, m):
     """Coefficient rows of a one-dof node (:func:`joints.coefficients` of θ); flag 4 if
@@ -497,11 +512,11 @@ def _build(stamp: str):
                 ov = max(iv, 0) * R
                 oi = i * _ROWS * R
                 op = p * _ROWS * R
-                prm = reals[i, 64:]
+                prm = _params(reals, i)  # (scalars, not views: a small call costs less)
                 flag |= _coefficient_rows(kind, mode, prm, QT, oq, X, m)
-                PE = reals[i, :64]
                 if kb > 2:
-                    _local_rows(PE, kb, X, m)
+                    _local_rows(reals[i, :64], kb, X, m)
+                PE = _two_terms(reals, i)
                 _placement_rows(W, op, oi, X, PE, kb, m)
                 for r in range(8):
                     base = (i * 8 + r) * cap + a

@@ -449,9 +449,8 @@ class DualModel:
         Returns:
             :class:`~dualkin.bridge.result.KinematicsResult`. The backends agree to ≤ 1e-14.
         """
-        from .engine import forward_kinematics
-
-        return forward_kinematics(self, q, v, data=data, backend=backend, non_unit=non_unit)
+        return _engine().forward_kinematics(self, q, v, data=data, backend=backend,
+                                            non_unit=non_unit)
 
     def neutral(self) -> np.ndarray:
         """Pinocchio's neutral configuration ``(nq,)``."""
@@ -465,6 +464,19 @@ class DualModel:
             f"DualModel('{self.name}', nq={self.nq}, nv={self.nv}, njoints={self.njoints},"
             f" nframes={self.nframes}, kinds={kinds})"
         )
+
+
+_ENGINE = None
+
+
+def _engine():
+    """The engine module, imported on the first call (it imports nothing back from here)."""
+    global _ENGINE
+    if _ENGINE is None:
+        from . import engine
+
+        _ENGINE = engine
+    return _ENGINE
 
 
 def _one_dof_kind(type_name: str):

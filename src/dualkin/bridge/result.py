@@ -375,7 +375,7 @@ class KinematicsResult:
         else:
             from .engine import _packed
 
-            ints, reals, _, _ = _packed(dm)
+            _, ints, reals, _, _ = _packed(dm)
             ncols = dm.nv_extended if extended else dm.nv
             adds, zero_cols = _column_writers(dm, nodes, extended, ncols)
             J = np.empty((6, ncols, self._n))
