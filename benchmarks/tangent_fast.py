@@ -4,7 +4,7 @@
         [--threads 2] [--operators dcay dexp ...] [--json out.json]
 
 Per-pose time of every fast operator and of its numpy reference on the same inputs
-(:func:`dualkin.kinematics.fast.tangent_samples`: principal-chart Cayley-n coordinates and
+(:func:`dualkin.kinematics.tangent_bench.tangent_samples`: principal-chart Cayley-n coordinates and
 dual Euler vectors with rotation angles uniform in [0, π), normal translations and twists),
 measured interleaved in one run (each round runs every contender once, the best round is
 kept: the machine is shared and noisy, docs/performance.md), the first call of each
@@ -32,7 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from dualkin import _threads
-from dualkin.kinematics import fast
+from dualkin.kinematics import fast, tangent_bench
 
 #: Pinocchio calls per peer round
 PIN_MOTIONS = 10_000
@@ -42,7 +42,7 @@ def pinocchio_peers(n_poses: int, seed: int = 0):
     """``pin.Jexp6`` / ``pin.Jlog6`` loops over 10⁴ of the benchmark's dual Euler vectors (timed
     per call): the peers of the ``dexp``/``dexp_body`` and ``dexp_inv_body`` rows. Returns
     ``(peers, a, motions)`` (see :func:`dualkin.kinematics.fast.tangent_rows`)."""
-    _, a, _ = fast.tangent_samples(n_poses, 3, seed)
+    _, a, _ = tangent_bench.tangent_samples(n_poses, 3, seed)
     k = min(PIN_MOTIONS, n_poses)
     motions = [pin.Motion(a.dual[i], a.real[i]) for i in range(k)]
     placements = [pin.exp6(m) for m in motions]
@@ -94,12 +94,12 @@ def main():
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--n", type=int, default=3, help="Cayley order")
     ap.add_argument("--threads", type=int, default=None, help="kernel threads (default: all)")
-    ap.add_argument("--operators", nargs="+", default=list(fast.OPERATORS),
-                    choices=fast.OPERATORS)
+    ap.add_argument("--operators", nargs="+", default=list(tangent_bench.OPERATORS),
+                    choices=tangent_bench.OPERATORS)
     ap.add_argument("--json", help="also write the rows here")
     args = ap.parse_args()
     peers, a, motions = pinocchio_peers(args.poses)
-    rows = fast.tangent_rows(args.poses, args.rounds, n=args.n, operators=args.operators,
+    rows = tangent_bench.tangent_rows(args.poses, args.rounds, n=args.n, operators=args.operators,
                              threads=args.threads, peers=peers,
                              progress=lambda s: print("…", s, flush=True))
     threads = args.threads or _threads.threads()

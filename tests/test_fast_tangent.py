@@ -33,7 +33,7 @@ from tolerances import FINITE_DIFFERENCE, TANGENT_FAST_REFERENCE
 pytest.importorskip("numba")
 
 from dualkin import DualQuaternion, DualVector  # noqa: E402
-from dualkin.kinematics import fast  # noqa: E402
+from dualkin.kinematics import fast, tangent_bench  # noqa: E402
 
 ref_dcay = importlib.import_module("dualkin.kinematics.dcay")
 ref_dexp = importlib.import_module("dualkin.kinematics.dexp")
@@ -478,7 +478,7 @@ def test_importing_the_module_does_not_import_numba():
 def test_tangent_rows_returns_one_row_per_operator():
     calls = []
     peer = {"name": "loop", "fn": lambda: calls.append(1), "calls": 10, "operators": ("dexp",)}
-    rows = fast.tangent_rows(n_poses=2000, rounds=1, operators=("dcay", "dexp", "dcay_inv_apply"),
+    rows = tangent_bench.tangent_rows(n_poses=2000, rounds=1, operators=("dcay", "dexp", "dcay_inv_apply"),
                              peers=[peer])
     assert [r["operator"] for r in rows] == ["dcay", "dexp", "dcay_inv_apply"]
     for r in rows:

@@ -9,6 +9,23 @@ from tolerances import FAST_ATAN2_ULP, FAST_SINCOS_ULP
 pytest.importorskip("numba")
 
 jit = pytest.importorskip("dualkin._jit")
+from numba import njit  # noqa: E402
+
+
+@njit(cache=True, fastmath=jit._FM, error_model="numpy")
+def sincos_array(x, s, c):
+    """The vectorised loop the kernels run: s[i], c[i] = sincos(x[i])."""
+    jit.prefer_wide_vectors()
+    for i in range(x.size):
+        s[i], c[i] = jit.sincos(x[i])
+
+
+@njit(cache=True, fastmath=jit._FM, error_model="numpy")
+def atan2_nonneg_array(y, x, out):
+    """The vectorised loop of atan2_nonneg over 1-d arrays."""
+    jit.prefer_wide_vectors()
+    for i in range(y.size):
+        out[i] = jit.atan2_nonneg(y[i], x[i])
 
 
 def _ulp(x: np.ndarray, ref: np.ndarray) -> float:
@@ -24,7 +41,7 @@ def test_sincos_within_two_ulp(half_range):
     x = np.random.default_rng(7).uniform(-half_range, half_range, 200_000)
     s = np.empty_like(x)
     c = np.empty_like(x)
-    jit.sincos_array(x, s, c)
+    sincos_array(x, s, c)
     xl = x.astype(np.longdouble)
     assert _ulp(s, np.sin(xl)) <= FAST_SINCOS_ULP
     assert _ulp(c, np.cos(xl)) <= FAST_SINCOS_ULP
@@ -37,7 +54,7 @@ def test_sincos_near_multiples_of_half_pi_and_special_values():
                         [0.0, -0.0, 1e-300, 5e-324]])
     s = np.empty_like(x)
     c = np.empty_like(x)
-    jit.sincos_array(x, s, c)
+    sincos_array(x, s, c)
     xl = x.astype(np.longdouble)
     for got, ref in ((s, np.sin(xl)), (c, np.cos(xl))):
         err = np.abs(got.astype(np.longdouble) - ref)
@@ -56,14 +73,14 @@ def test_atan2_first_quadrant_within_three_ulp(scale):
     y = np.abs(rng.normal(size=200_000)) * scale
     x = np.abs(rng.normal(size=200_000))
     out = np.empty_like(y)
-    jit.atan2_nonneg_array(y, x, out)
+    atan2_nonneg_array(y, x, out)
     ref = np.arctan2(y.astype(np.longdouble), x.astype(np.longdouble))
     assert _ulp(out, ref) <= FAST_ATAN2_ULP
 
 
 def test_atan2_axes():
     out = np.empty(4)
-    jit.atan2_nonneg_array(np.array([0.0, 1.0, 0.0, 2.0]), np.array([0.0, 0.0, 3.0, 2.0]), out)
+    atan2_nonneg_array(np.array([0.0, 1.0, 0.0, 2.0]), np.array([0.0, 0.0, 3.0, 2.0]), out)
     assert out[0] == 0.0 and out[2] == 0.0
     assert out[1] == pytest.approx(np.pi / 2, abs=1e-16)
     assert out[3] == pytest.approx(np.pi / 4, abs=1e-16)

@@ -1,12 +1,8 @@
-"""numba helpers for dualkin's compiled kernels (imports numba: import it lazily, never from
-``dualkin/__init__``): a vectorisable ``sincos`` and ``atan2``, ``fma`` and the wide-vector
-hint.
+"""numba helpers of the compiled kernels (imports numba: import it lazily, never from
+``dualkin/__init__``): a vectorisable ``sincos`` and ``atan2``, ``fma``, the wide-vector hint.
 
-A vectorisable ``sincos``.
-
-numba finds no SVML on this machine, so a loop that calls ``np.sin``/``np.cos`` stays
-scalar (≈ 10 ns a call, docs/performance.md). :func:`sincos` is branch-free straight-line code that
-LLVM vectorises inside a loop over the batch:
+numba finds no SVML here, so a loop calling ``np.sin``/``np.cos`` stays scalar (≈ 10 ns a
+call, docs/performance.md). :func:`sincos` is branch-free code that LLVM vectorises:
 
 * range reduction x = k·π/2 + y by fused multiply-adds with π/2 split into three doubles
   (``_PIO2_1 + _PIO2_2 + _PIO2_3``); the first step is exact (the difference is a
@@ -17,10 +13,9 @@ LLVM vectorises inside a loop over the batch:
 * the quadrant k mod 4 by selects.
 
 Measured against 80-bit ``np.sin``/``np.cos`` of ``np.longdouble`` (tests/test_fast_trig.py):
-≤ 1.5 ulp for every |x| ≤ 10¹² tried (glibc's own: ≤ 0.52), ≈ 1.2 ns a pair in a
-vectorised loop with 512-bit vectors against ≈ 20 ns for ``np.sin`` + ``np.cos``. Arguments beyond :data:`SINCOS_LIMIT`
-(2⁴⁰ ≈ 1.1·10¹² rad, past anything measured) are not trusted: the kernels flag the batch
-elements that have one and recompute them with the numpy reference.
+≤ 1.5 ulp for every |x| ≤ 10¹² tried (glibc's own: ≤ 0.52), ≈ 1.2 ns a pair vectorised
+against ≈ 20 ns for ``np.sin`` + ``np.cos``. Beyond :data:`SINCOS_LIMIT` (2⁴⁰ rad) it is not
+trusted: the kernels flag such elements and the numpy reference recomputes them.
 """
 
 from __future__ import annotations
@@ -33,11 +28,9 @@ __all__ = [
     "ATAN_COEFFICIENTS",
     "SINCOS_LIMIT",
     "atan2_nonneg",
-    "atan2_nonneg_array",
     "fma",
     "prefer_wide_vectors",
     "sincos",
-    "sincos_array",
 ]
 
 #: fastmath flags of every kernel: only FMA contraction (a·b + c rounded once), never
@@ -125,16 +118,6 @@ def sincos(x):
     return sn, cs
 
 
-@njit(cache=True, fastmath=_FM, error_model="numpy")
-def sincos_array(x, s, c):
-    """Vectorised loop: s[i], c[i] = sincos(x[i]) for 1-d float64 arrays (tests, benchmarks)."""
-    prefer_wide_vectors()
-    for i in range(x.size):
-        a, b = sincos(x[i])
-        s[i] = a
-        c[i] = b
-
-
 # fdlibm atan: minimax on |x| < 7/16 and the split constants of π/4, π/2
 _AT = (
     3.33333333333329318027e-01,
@@ -179,11 +162,3 @@ def atan2_nonneg(y, x):
     at = zr - zr * (s1 + s2)
     res = _PIO4_HI + (at + _PIO4_LO) if big else at
     return (_PIO2_HI - res) + _PIO2_LO if swap else res
-
-
-@njit(cache=True, fastmath=_FM, error_model="numpy")
-def atan2_nonneg_array(y, x, out):
-    """Vectorised loop of :func:`atan2_nonneg` over 1-d float64 arrays (tests)."""
-    prefer_wide_vectors()
-    for i in range(y.size):
-        out[i] = atan2_nonneg(y[i], x[i])

@@ -369,9 +369,9 @@ def tangent_rows(n_poses: int = 1_000_000, rounds: int = 3, n: int = 3, operator
     and ``dexp_inv_body`` (per call)."""
     import pinocchio as pin
 
-    from ..kinematics import fast
+    from ..kinematics import tangent_bench
 
-    _, a, _ = fast.tangent_samples(n_poses, n, 0)
+    _, a, _ = tangent_bench.tangent_samples(n_poses, n, 0)
     motions = [pin.Motion(a.dual[i], a.real[i]) for i in range(min(10_000, n_poses))]
     placements = [pin.exp6(m) for m in motions]
     peers = [{"name": "pin.Jexp6", "fn": lambda: [pin.Jexp6(m) for m in motions],
@@ -379,7 +379,7 @@ def tangent_rows(n_poses: int = 1_000_000, rounds: int = 3, n: int = 3, operator
              {"name": "pin.Jlog6", "fn": lambda: [pin.Jlog6(M) for M in placements],
               "calls": len(motions), "operators": ("dexp_inv_body",)}]
     if operators is None:
-        operators = fast.OPERATORS
+        operators = tangent_bench.OPERATORS
     peers = [p for p in peers if set(p["operators"]) & set(operators)]
-    return fast.tangent_rows(n_poses, rounds, n=n, operators=operators, peers=peers,
+    return tangent_bench.tangent_rows(n_poses, rounds, n=n, operators=operators, peers=peers,
                              progress=progress)

@@ -3,11 +3,9 @@
 :func:`forward_kinematics_chunked` is a thin loop over ``dm.forward_kinematics(q, v,
 data=data)`` with one :class:`~dualkin.bridge.data.DualData` for the chunk, over
 
-* an array of configurations ``(N, nq)`` (a ``np.memmap`` works: it is read chunk by
-  chunk), or
+* an array of configurations ``(N, nq)`` (a ``np.memmap`` is read chunk by chunk), or
 * a *sampler* ``q(start, stop) -> (stop − start, nq)`` with ``n=N``, so that the
-  configurations themselves never exist all at once (workspace sampling, dataset
-  generation of 10⁷ poses),
+  configurations never exist all at once (workspace sampling, 10⁷-pose data sets),
 
 and keeps only what is asked for: the placements (unit dual quaternions
 ``[r_w, r_x, r_y, r_z, s_w, s_x, s_y, s_z]``) and LOCAL twists (ω, v) of chosen joints or
@@ -38,12 +36,8 @@ import numpy as np
 
 from .model import DualModel, NonUnitConfigurationWarning
 
-__all__ = [
-    "ChunkedResult",
-    "default_chunk_size",
-    "forward_kinematics_chunked",
-    "DEFAULT_CHUNK_BYTES",
-]
+__all__ = ["ChunkedResult", "default_chunk_size", "forward_kinematics_chunked",
+           "DEFAULT_CHUNK_BYTES"]
 
 #: default budget of the reused per-chunk buffers
 DEFAULT_CHUNK_BYTES = 64 * 2**20

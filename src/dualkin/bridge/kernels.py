@@ -20,11 +20,11 @@ oMᵢ = oM_parent ⊗ A (Eq. 21) and the LOCAL twist vᵢ = Δ(A)ᵀ v_parent + 
 ``liMi.actInv(v[parent]) + jdata.v``), with Δ(A)ᵀ(ω + εv) = Rᵀω + ε(Rᵀv − p' × Rᵀω),
 p' = Rᵀp = 2 vec(r* s).
 
-Input checks live in the kernel too (so that a small call costs little): q and v are
-scanned for NaN/inf and the unit blocks of q normalised (scaled by their largest entry, so
-neither overflow nor underflow); ``flags[block]`` gets bit 0 for a non-finite entry, bit 1
-for a unit block whose norm is off by more than the tolerance, bit 2 for an angle beyond
-:data:`dualkin._jit.SINCOS_LIMIT`. The engine then reports them with the numpy checks.
+Input checks live in the kernel too, so that a small call costs little: q and v are scanned
+for NaN/inf and the unit blocks of q normalised (scaled by their largest entry: no overflow
+or underflow); ``flags[block]`` bit 0 marks a non-finite entry, bit 1 a unit block off by
+more than the tolerance, bit 2 an angle beyond :data:`dualkin._jit.SINCOS_LIMIT`; the
+engine reports them with the numpy checks' messages.
 """
 
 from __future__ import annotations
@@ -41,14 +41,12 @@ from ..cayley import _fast_kernels as cayley_kernels
 from ..cayley._fast_kernels import principal_high, principal_low
 from . import joints
 
-__all__ = ["B", "INT_COLUMNS", "cayley_blocks", "fk_blocks", "frame_blocks", "jacobian_blocks", "new_scratch",
+__all__ = ["B", "cayley_blocks", "fk_blocks", "frame_blocks", "jacobian_blocks", "new_scratch",
            "pack", "twist_blocks"]
 
-#: configurations per block: the rows of a node (8 + 6) for 256 configurations are 28 kB
+#: configurations per block (the 14 rows of a node then take 15 kB; 64 was as fast on
+#: panda, 512 slower: the block's rows of every node no longer fit the L2)
 B = 128
-
-#: columns of the kernels' int table (one row per node), see :func:`pack`
-INT_COLUMNS = ("kind", "parent", "idx_q", "idx_v", "mode", "basis_size", "nv", "ext_v")
 
 _OPTS = {"fastmath": _FM, "error_model": "numpy"}
 
@@ -83,6 +81,7 @@ _ONE_DOF_MAX = 3  # kinds 1 (revolute), 2 (prismatic), 3 (helical)
 def pack(dm) -> tuple:
     """The kernels' model arrays of a DualModel: ``(ints (n_nodes, 8), reals (n_nodes, 76))``.
 
+    ``ints`` columns: kind, parent, idx_q, idx_v, mode, basis size, nv, ext_v;
     ``reals[i, :64]`` is P ⊗ E_m row-major (m, component), ``reals[i, 64:]`` the node's
     parameter row (:data:`dualkin.bridge.joints.PARAMETERS`).
     """
@@ -99,18 +98,18 @@ def _dq_rows(X, t):
 
 
 @njit(inline="always", **_OPTS)
+def _rotation(rw, rx, ry, rz):
+    """The rotation matrix of a unit quaternion, row by row (9-tuple)."""
+    return (1.0 - 2.0 * (ry * ry + rz * rz), 2.0 * (rx * ry - rw * rz), 2.0 * (rx * rz + rw * ry),
+            2.0 * (rx * ry + rw * rz), 1.0 - 2.0 * (rx * rx + rz * rz), 2.0 * (ry * rz - rw * rx),
+            2.0 * (rx * rz - rw * ry), 2.0 * (ry * rz + rw * rx), 1.0 - 2.0 * (rx * rx + ry * ry))
+
+
+@njit(inline="always", **_OPTS)
 def _act_inv(a, w0, w1, w2, u0, u1, u2):
     """Δ(â)ᵀ (ω + εv) for a unit dual quaternion â = [r; s] (8-tuple): ``M.actInv`` on (ω; v)."""
     rw, rx, ry, rz, sw, sx, sy, sz = a
-    R00 = 1.0 - 2.0 * (ry * ry + rz * rz)
-    R01 = 2.0 * (rx * ry - rw * rz)
-    R02 = 2.0 * (rx * rz + rw * ry)
-    R10 = 2.0 * (rx * ry + rw * rz)
-    R11 = 1.0 - 2.0 * (rx * rx + rz * rz)
-    R12 = 2.0 * (ry * rz - rw * rx)
-    R20 = 2.0 * (rx * rz - rw * ry)
-    R21 = 2.0 * (ry * rz + rw * rx)
-    R22 = 1.0 - 2.0 * (rx * rx + ry * ry)
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = _rotation(rw, rx, ry, rz)
     o0 = R00 * w0 + R10 * w1 + R20 * w2
     o1 = R01 * w0 + R11 * w1 + R21 * w2
     o2 = R02 * w0 + R12 * w1 + R22 * w2
@@ -127,10 +126,13 @@ def _act_inv(a, w0, w1, w2, u0, u1, u2):
 def _act(a, w0, w1, w2, u0, u1, u2):
     """Δ(â)(ω + εv): ω' = Rω, v' = Rv + p × Rω (``M.act`` on (ω; v)), p = 2 s r*."""
     rw, rx, ry, rz, sw, sx, sy, sz = a
-    ow, ox, oy, oz = _qmul(rw, rx, ry, rz, 0.0, w0, w1, w2)
-    _, o0, o1, o2 = _qmul(ow, ox, oy, oz, rw, -rx, -ry, -rz)
-    vw, vx, vy, vz = _qmul(rw, rx, ry, rz, 0.0, u0, u1, u2)
-    _, v0, v1, v2 = _qmul(vw, vx, vy, vz, rw, -rx, -ry, -rz)
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = _rotation(rw, rx, ry, rz)
+    o0 = R00 * w0 + R01 * w1 + R02 * w2
+    o1 = R10 * w0 + R11 * w1 + R12 * w2
+    o2 = R20 * w0 + R21 * w1 + R22 * w2
+    v0 = R00 * u0 + R01 * u1 + R02 * u2
+    v1 = R10 * u0 + R11 * u1 + R12 * u2
+    v2 = R20 * u0 + R21 * u1 + R22 * u2
     _, p0, p1, p2 = _qmul(sw, sx, sy, sz, rw, -rx, -ry, -rz)
     p0, p1, p2 = 2.0 * p0, 2.0 * p1, 2.0 * p2
     return o0, o1, o2, v0 + p1 * o2 - p2 * o1, v1 + p2 * o0 - p0 * o2, v2 + p0 * o1 - p1 * o0
@@ -142,7 +144,7 @@ def _act(a, w0, w1, w2, u0, u1, u2):
 R = B + 8
 _ROWS = 14  # a node's rows in a block: 8 placement components, 6 twist components
 _HELICAL = 3
-_C, _A, _S = 0, 8 * R, 16 * R  # rows of the per-node scratch X: coefficients, A, S(q) q̇
+_A, _S = 8 * R, 16 * R  # rows of the per-node scratch X: coefficients (from 0), A, S(q) q̇
 
 
 @njit(inline="always")

@@ -42,25 +42,16 @@ never imported by ``import dualkin`` nor by importing this module
 its blocks and its accuracy: :mod:`dualkin.kinematics._fast_kernels`; the blocks are cut
 among threads by :func:`dualkin._threads.run_blocks`.
 
-Agreement with the reference (tests/test_fast_tangent.py, scale-relative per pose, real and
-dual parts): ≤ 4.2e-15 on principal-chart coordinates for n = 1 … 8 and 50 (≤ 1.7e-15 for
-n ≤ 8) with v = 0, |v| ~ 10⁻⁹, pure translations and rotation angles up to π mixed in, and
-≤ 1.6e-15 for dexp/dexp⁻¹ up to |a| = 2π − 0.1 and within 10⁻⁹ of 2π, 4π, 6π. For shadow
-coordinates (nφ up to nπ/2) and 10⁻³ … 10⁻⁹ from q_n = 0 the difference is bounded by
-the reference's own condition number κ: ≤ 1.1e-15·κ (raw 1.2e-14 for n ≤ 8, 1.8e-13 for
-n = 50).
-
-Speed (``dualkin bench --tangent``, :func:`tangent_rows`: 10⁶ poses, n = 3, 2 threads, best
-of 3 rounds interleaved with the reference, two runs): 28–33 ns per pose for the tensors,
-18–20 ns for the apply forms, against 0.51–0.99 µs for the reference (18–34×); a Python loop
-of ``pin.Jexp6`` costs 0.36–0.39 µs a call.
+Agreement with the reference (tests/test_fast_tangent.py): ≤ 4.2e-15 scale-relative per
+pose on principal-chart coordinates (n = 1 … 8, 50), ≤ 1.6e-15 for dexp/dexp⁻¹; near the
+singular sets within 1.1e-15·κ of the reference's own condition number κ. Speed:
+``dualkin bench --tangent`` (benchmarks/README.md).
 """
 
 from __future__ import annotations
 
 import contextlib
 import importlib
-import time
 from functools import lru_cache
 
 import numpy as np
@@ -79,7 +70,6 @@ _dexp_ref = importlib.import_module(".dexp", __package__)
 
 __all__ = [
     "MIN_BATCH",
-    "OPERATORS",
     "dcay_body_fast",
     "dcay_fast",
     "dcay_inv_apply_arrays",
@@ -91,7 +81,6 @@ __all__ = [
     "dexp_inv_apply_fast",
     "dexp_inv_body_fast",
     "dexp_inv_fast",
-    "tangent_rows",
 ]
 
 #: below this many poses the reference functions run. Once loaded, the kernel is faster at
@@ -381,105 +370,3 @@ def dexp_inv_apply_fast(a: DualVector, twist: DualVector, frame: str = "spatial"
 
 # --- measurement (dualkin bench, benchmarks/tangent_fast.py) -----------------------------------
 #: the operators :func:`tangent_rows` times by default (the names of the reference functions)
-OPERATORS = ("dcay", "dcay_body", "dcay_inv", "dcay_inv_body", "dexp", "dexp_body", "dexp_inv",
-             "dexp_inv_body", "dcay_inv_apply", "dexp_inv_apply")
-
-
-def _contenders(name: str, v: DualVector, a: DualVector, x: DualVector, n: int, threads):
-    rc, re_ = _dcay_ref, _dexp_ref
-    fast, ref, args = {
-        "dcay": (dcay_fast, rc.dcay, (v, n)),
-        "dcay_body": (dcay_body_fast, rc.dcay_body, (v, n)),
-        "dcay_inv": (dcay_inv_fast, rc.dcay_inv, (v, n)),
-        "dcay_inv_body": (dcay_inv_body_fast, rc.dcay_inv_body, (v, n)),
-        "dexp": (dexp_fast, re_.dexp, (a,)),
-        "dexp_body": (dexp_body_fast, re_.dexp_body, (a,)),
-        "dexp_inv": (dexp_inv_fast, re_.dexp_inv, (a,)),
-        "dexp_inv_body": (dexp_inv_body_fast, re_.dexp_inv_body, (a,)),
-        "dcay_inv_apply": (dcay_inv_apply_fast, rc.dcay_inv_apply, (v, n, x)),
-        "dexp_inv_apply": (dexp_inv_apply_fast, lambda a, x: re_.dexp_inv_axial(a).apply(x),
-                           (a, x)),
-    }[name]
-    return (lambda: fast(*args, threads=threads)), (lambda: ref(*args))
-
-
-def _max_difference(got, ref) -> float:
-    """Scale-relative max difference: per pose max|Δ| / max(1, max|ref|), over real and dual."""
-    g = np.concatenate([got.real.reshape(len(got.real), -1), got.dual.reshape(len(got.real), -1)], 1)
-    r = np.concatenate([ref.real.reshape(len(ref.real), -1), ref.dual.reshape(len(ref.real), -1)], 1)
-    scale = np.maximum(1.0, np.abs(r).max(1))
-    return float(np.max(np.abs(g - r).max(1) / scale))
-
-
-def tangent_samples(n_poses: int, n: int, seed: int = 0):
-    """The benchmark's inputs: Cayley-n coordinates ``v`` (principal chart, rotation angles
-    uniform in [0, π), normal translations), dual Euler vectors ``a`` (|Re a| uniform in
-    [0, π)) and twists ``x``, each of batch shape ``(n_poses,)``."""
-    rng = np.random.default_rng(seed)
-    u = rng.normal(size=(n_poses, 3))
-    u /= np.linalg.norm(u, axis=1, keepdims=True)
-    angle = rng.uniform(0.0, np.pi, size=(n_poses, 1))
-    v = DualVector._new(np.tan(angle / (2 * n)) * u, rng.normal(size=(n_poses, 3)))
-    a = DualVector._new(angle * u[::-1], rng.normal(size=(n_poses, 3)))
-    x = DualVector._new(rng.normal(size=(n_poses, 3)), rng.normal(size=(n_poses, 3)))
-    return v, a, x
-
-
-def tangent_rows(n_poses: int = 10**6, rounds: int = 3, *, n: int = 3, operators=OPERATORS,
-                 seed: int = 0, threads: int | None = None, peers=(), progress=None) -> list:
-    """Per-pose time of each fast operator against its numpy reference, interleaved.
-
-    Every round runs, for each operator in turn, the fast function (on ``threads``) and the
-    reference once on the same ``n_poses`` inputs (:func:`tangent_samples`, order ``n`` for
-    Cayley), plus each peer; the best round of each is kept (a shared, noisy machine:
-    docs/performance.md). The first fast call of each operator (compilation or cache load)
-    is made before the rounds.
-
-    Args:
-        peers: extra contenders timed in the same rounds, as dicts ``{"name": str, "fn":
-            callable running ``calls`` calls, "calls": int, "operators": names}``, e.g. a
-            loop of ``pin.Jexp6`` (benchmarks/tangent_fast.py builds it: this layer does not
-            import Pinocchio); their per-call time goes into the rows of ``operators``.
-        progress: optional callable(str) told what is being measured.
-
-    Returns:
-        One dict per operator: ``operator``, ``n`` (None for dexp), ``n_poses``,
-        ``fast_ns`` and ``reference_ns`` (per pose), ``speedup`` = reference / fast,
-        ``max_difference`` (scale-relative, fast vs reference on these inputs), and for a
-        peer ``peer``, ``peer_ns`` (per call), ``peer_ratio`` = peer / fast.
-    """
-    v, a, x = tangent_samples(n_poses, n, seed)
-    pairs = {name: _contenders(name, v, a, x, n, threads) for name in operators}
-    diffs = {}
-    for name, (fast, ref) in pairs.items():
-        if progress:
-            progress(f"warm-up and agreement: {name}")
-        diffs[name] = _max_difference(fast(), ref())
-    best = {key: float("inf") for name in pairs for key in (name + ":fast", name + ":ref")}
-    best.update({"peer:" + p["name"]: float("inf") for p in peers})
-    for k in range(rounds):
-        if progress:
-            progress(f"round {k + 1}/{rounds}")
-        for name, (fast, ref) in pairs.items():
-            for key, fn in ((name + ":fast", fast), (name + ":ref", ref)):
-                t0 = time.perf_counter()
-                fn()
-                best[key] = min(best[key], time.perf_counter() - t0)
-        for p in peers:
-            t0 = time.perf_counter()
-            p["fn"]()
-            best["peer:" + p["name"]] = min(best["peer:" + p["name"]],
-                                            (time.perf_counter() - t0) / p["calls"])
-    rows = []
-    for name in pairs:
-        f = 1e9 * best[name + ":fast"] / n_poses
-        r = 1e9 * best[name + ":ref"] / n_poses
-        row = {"operator": name, "n": n if name.startswith("dcay") else None,
-               "n_poses": n_poses, "fast_ns": f, "reference_ns": r, "speedup": r / f,
-               "max_difference": diffs[name]}
-        for p in peers:
-            if name in p.get("operators", ()):
-                pn = 1e9 * best["peer:" + p["name"]]
-                row.update({"peer": p["name"], "peer_ns": pn, "peer_ratio": pn / f})
-        rows.append(row)
-    return rows
