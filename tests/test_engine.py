@@ -225,6 +225,11 @@ def test_data_results_are_views_overwritten_by_the_next_call():
     assert not np.shares_memory(fresh.placements.real, data.node_placements)
 
 
+def test_block_size_is_the_kernels():
+    """data.BLOCK (numba-free, for the buffers' flags) is the kernels' block size."""
+    assert engine.kernels().B == BLOCK
+
+
 def test_data_checks():
     model, dm = _model("panda")
     _, other = _model("ur5")

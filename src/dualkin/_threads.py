@@ -84,7 +84,7 @@ os.register_at_fork(after_in_child=_forget_pool_in_child)
 
 
 def run_blocks(kernel, nblocks: int, *args, nthreads: int | None = None,
-               min_blocks: int = 1) -> list:
+               min_blocks: int = 1, per_thread=None) -> list:
     """Run ``kernel(b0, b1, *args)`` over blocks ``0 … nblocks − 1`` on up to ``nthreads``.
 
     The blocks are cut into contiguous pieces of at least ``min_blocks`` blocks, a few per
@@ -93,18 +93,22 @@ def run_blocks(kernel, nblocks: int, *args, nthreads: int | None = None,
     has started when the caller runs out are cancelled, so the call never waits for a
     thread to wake up). With one piece the call runs on the calling thread alone. Returns
     the kernel's return values, one per piece; exceptions raised by a piece are re-raised.
+
+    ``per_thread(k)``, if given, returns a tuple of arguments appended to ``args`` for the
+    k-th thread of the call (k = 0 the caller), e.g. a scratch array of its own.
     """
     nt = threads() if nthreads is None else int(nthreads)
     pieces = max(1, min(_PIECES_PER_THREAD * nt, nblocks // max(1, min_blocks)))
     if nt == 1 or pieces == 1:
-        return [kernel(0, nblocks, *args)]
+        return [kernel(0, nblocks, *args, *(per_thread(0) if per_thread else ()))]
     bounds = [nblocks * k // pieces for k in range(pieces + 1)]
     claim = iter(range(pieces)).__next__  # (taken under the GIL: one piece per call)
     results = [None] * pieces
 
-    def work():
-        for k in iter(lambda: next_piece(), None):
-            results[k] = kernel(bounds[k], bounds[k + 1], *args)
+    def work(w):
+        mine = args + (per_thread(w) if per_thread else ())
+        for k in iter(next_piece, None):
+            results[k] = kernel(bounds[k], bounds[k + 1], *mine)
 
     def next_piece():
         try:
@@ -113,9 +117,9 @@ def run_blocks(kernel, nblocks: int, *args, nthreads: int | None = None,
             return None
 
     pool = _executor(nt - 1)
-    helpers = [pool.submit(work) for _ in range(min(nt, pieces) - 1)]
+    helpers = [pool.submit(work, w) for w in range(1, min(nt, pieces))]
     try:
-        work()
+        work(0)
     finally:
         for f in helpers:
             if not f.cancel():

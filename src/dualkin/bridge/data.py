@@ -54,7 +54,7 @@ class DualData:
         self.node_placements, self.node_twists = empty_node_buffers(
             dm.n_nodes, self.capacity, velocities)
         self.flags = np.zeros(-(-self.capacity // BLOCK), dtype=np.int8)
-        self._scratch = None  # the compiled kernels' scratch, made on their first call
+        self._scratches = []  # the FK kernel's scratch per thread, made on first use
 
     def check(self, dm, n: int, with_v: bool) -> None:
         """Raise ``ValueError`` unless these buffers fit a call on ``n`` configurations."""

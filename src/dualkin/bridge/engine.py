@@ -20,6 +20,7 @@ methods of the result (:mod:`dualkin.bridge.result`) and run on the result's bac
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numpy as np
@@ -72,19 +73,17 @@ def resolve_backend(backend) -> str:
 _FIRST = set()
 
 
-def run(kernel, n: int, *args) -> list:
+def run(kernel, n: int, *args, per_thread=None) -> list:
     """Run a block kernel over n configurations: on the calling thread alone below
-    :data:`PARALLEL_MIN`, else shared by :func:`dualkin._threads.run_blocks`. Returns the
-    kernel's return values, one per thread."""
+    :data:`PARALLEL_MIN`, else shared by :func:`dualkin._threads.run_blocks` (``per_thread``
+    as there). Returns the kernel's return values, one per piece."""
     nblocks = -(-n // BLOCK)
-    if id(kernel) not in _FIRST:  # the first call in a process compiles or loads the cache
-        with _compiled.compiling("the kinematics kernels"):
-            out = _threads.run_blocks(kernel, nblocks, *args, nthreads=1)
-        _FIRST.add(id(kernel))
-        return out
-    if n < PARALLEL_MIN:
-        return [kernel(0, nblocks, *args)]
-    return _threads.run_blocks(kernel, nblocks, *args)
+    first = id(kernel) not in _FIRST  # the first call in a process compiles or loads the cache
+    with _compiled.compiling("the kinematics kernels") if first else contextlib.nullcontext():
+        out = _threads.run_blocks(kernel, nblocks, *args, per_thread=per_thread,
+                                  nthreads=1 if first or n < PARALLEL_MIN else None)
+    _FIRST.add(id(kernel))
+    return out
 
 
 def _packed(dm):
@@ -109,7 +108,6 @@ def _rows(x, size: int):
 
 
 _NO_V = np.zeros((0, 0))
-_NO_SCRATCH = np.zeros(0)
 
 
 def forward_kinematics(dm, q, v=None, *, data=None, backend="auto", non_unit="warn"):
@@ -132,17 +130,14 @@ def forward_kinematics(dm, q, v=None, *, data=None, backend="auto", non_unit="wa
         v2 = None if vc is None else np.ascontiguousarray(vc.reshape(n, dm.nv))
     n = q2.shape[0]
     with_v = v2 is not None
-    scratch = _NO_SCRATCH
     if data is None:
         node_dq, node_tw = empty_node_buffers(dm.n_nodes, n, with_v)
         flags = np.zeros(-(-n // BLOCK), dtype=np.int8)
+        scratches = []  # (one per thread of this call)
     else:
         data.check(dm, n, with_v)
         node_dq, node_tw, flags = data.node_placements, data.node_twists, data.flags
-        if be == "numba" and n < PARALLEL_MIN:  # (one thread: a scratch must not be shared)
-            scratch = data._scratch
-            if scratch is None:  # (made on the first call with the compiled backend)
-                scratch = data._scratch = kernels().new_scratch(dm.n_nodes, dm.nq, dm.nv)
+        scratches = data._scratches  # (one per thread, kept: a scratch is never shared)
     if be == "numpy":
         dq, tw = _reference(dm, q2, v2)
         node_dq[1:, :, :n] = dq[1:]
@@ -151,11 +146,17 @@ def forward_kinematics(dm, q, v=None, *, data=None, backend="auto", non_unit="wa
     elif n:
         fk, ints, reals, units, tol = _packed(dm)
         args = (q2, v2 if with_v else _NO_V, ints, reals, units, tol, node_dq,
-                node_tw if with_v else node_dq, flags, scratch)
-        if n < PARALLEL_MIN and id(fk) in _FIRST:  # (a small call: no more than the kernel)
-            seen = fk(0, -(-n // BLOCK), *args)
+                node_tw if with_v else node_dq, flags)
+
+        def scratch(k):
+            while len(scratches) <= k:
+                scratches.append(kernels().new_scratch(dm.n_nodes, dm.nq, dm.nv))
+            return (scratches[k],)
+
+        if n < PARALLEL_MIN and id(fk) in _FIRST and scratches:  # (small: just the kernel)
+            seen = fk(0, -(-n // BLOCK), *args, scratches[0])
         else:
-            seen = max(run(fk, n, *args))
+            seen = max(run(fk, n, *args, per_thread=scratch))
         if seen:
             _report(dm, q2, v2, batch, non_unit, flags, node_dq, node_tw)
     return KinematicsResult(dm, batch, q2, v2, node_dq, node_tw if with_v else None, be)

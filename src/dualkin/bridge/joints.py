@@ -60,6 +60,7 @@ __all__ = [
     "one_dof_coefficients",
     "one_dof_subspace",
     "qmul",
+    "unbounded_half_angles",
     "subspace_velocity",
     "unit_block",
 ]
@@ -141,6 +142,21 @@ def _pose(r0, r1, r2, r3, p0, p1, p2):
 
 def _half(x):
     return np.cos(0.5 * x), np.sin(0.5 * x)
+
+
+def unbounded_half_angles(c, s):
+    """(cos θ/2, sin θ/2) of θ = atan2(s, c) ∈ (−π, π] from a unit pair (c, s), without atan2.
+
+    Two stable branches, selected arithmetically (both are evaluated): c ≥ 0 from
+    √((1 + c)/2), c < 0 from √((1 − c)/2); the half-angle sine takes the sign of s. The
+    denominators are at least 1/√2 in the branch that is selected.
+    """
+    hp = np.sqrt(0.5 * (1.0 + c))
+    hm = np.sqrt(0.5 * (1.0 - c))
+    w = 1.0 * (c >= 0.0)
+    ch = w * hp + (1.0 - w) * np.abs(s) / (2.0 * np.maximum(hm, 0.5))
+    sh = w * s / (2.0 * np.maximum(hp, 0.5)) + (1.0 - w) * np.copysign(hm, s)
+    return ch, sh
 
 
 def joint_angle(mode, scaling, offset, q0, q1):

@@ -53,8 +53,8 @@ _OPTS = {"fastmath": _FM, "error_model": "numpy"}
 
 def _compile_table():
     """numba versions of the joint table's functions (same code, helpers compiled inline)."""
-    names = ("qmul", "_pose", "_half", "joint_angle", "one_dof_coefficients",
-             "one_dof_subspace", "coefficients", "subspace_velocity")
+    names = ("qmul", "_pose", "_half", "joint_angle", "unbounded_half_angles",
+             "one_dof_coefficients", "one_dof_subspace", "coefficients", "subspace_velocity")
     scope = dict(vars(joints))
     out = {}
     for name in names:
@@ -73,6 +73,7 @@ _one_dof_coefficients = _TABLE["one_dof_coefficients"]
 _subspace = _TABLE["subspace_velocity"]
 _one_dof_subspace = _TABLE["one_dof_subspace"]
 _angle = _TABLE["joint_angle"]
+_unbounded_half_angles = _TABLE["unbounded_half_angles"]
 _qmul = _TABLE["qmul"]
 
 _ONE_DOF_MAX = 3  # kinds 1 (revolute), 2 (prismatic), 3 (helical)
@@ -217,6 +218,10 @@ def _coefficient_rows(kind, mode, prm, QT, oq, X, m):
     prefer_wide_vectors()
     if kind == 1 and mode == 0:  # (most nodes)
         return _one_dof_rows(1, 0, prm, QT, oq, X, m)
+    if kind == 1 and mode == 1:  # unbounded: (cos θ, sin θ) read as they are, no atan2
+        for t in range(m):
+            X[_u(t)], X[_u(R + t)] = _unbounded_half_angles(QT[_u(oq + t)], QT[_u(oq + R + t)])
+        return 0
     if kind >= 1 and kind <= _ONE_DOF_MAX:
         return _one_dof_rows(kind, mode, prm, QT, oq, X, m)
     for t in range(m):
@@ -467,8 +472,8 @@ def _build(stamp: str):
 
         ``units`` ``(k, 2)``: (start, length) of the unit blocks of q; ``unit_tol``: the
         tolerance of their norms; ``flags (nblocks,)``: see the module docstring. Returns
-        the union of the blocks' flags. ``scratch``: :func:`new_scratch` (a DualData's),
-        or an empty array for one of the kernel's own. A block's rows live in its part
+        the union of the blocks' flags. ``scratch``: :func:`new_scratch`, the calling
+        thread's own (never shared between threads). A block's rows live in its part
         ``W`` (node i's eight placement rows then six twist rows from ``i·14·R``), every row
         ``R`` apart, and are copied out when the node is done.
         """
@@ -486,8 +491,6 @@ def _build(stamp: str):
         QF = q.reshape(-1)
         VF = v.reshape(-1)
         size = scratch_size(nn, nq, nv)
-        if scratch.size < size:  # (a thread's part of a large call: a scratch of its own)
-            scratch = new_scratch(nn, nq, nv)
         W = scratch[: nn * _ROWS * R]
         QT = scratch[nn * _ROWS * R : (nn * _ROWS + nq + 7) * R]
         VT = scratch[(nn * _ROWS + nq + 7) * R : (nn * _ROWS + nq + nv + 13) * R]

@@ -51,8 +51,11 @@ def _local(dm, k: int, qT: np.ndarray) -> DualQuaternion:
     kind, prm, n = int(dm.nodes_kind[k]), dm.nodes_params[k], qT.shape[1]
     qs = _columns(qT, int(dm.nodes_idx_q[k]), 7, n)
     theta = ch = sh = np.zeros(n)
-    if kind in joints.ONE_DOF:
-        theta = joints.joint_angle(int(dm.nodes_mode[k]), prm[10], prm[11], qs[0], qs[1])
+    mode = int(dm.nodes_mode[k])
+    if kind in joints.ONE_DOF and mode == joints.UNBOUNDED:  # (cos θ, sin θ) read as they are
+        ch, sh = joints.unbounded_half_angles(qs[0], qs[1])
+    elif kind in joints.ONE_DOF:
+        theta = joints.joint_angle(mode, prm[10], prm[11], qs[0], qs[1])
         ch, sh = np.cos(0.5 * theta), np.sin(0.5 * theta)
     c = joints.coefficients(kind, prm, ch, sh, theta, *qs)
     E = joints.basis(kind, prm)
