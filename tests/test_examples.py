@@ -43,7 +43,10 @@ def test_example_runs(script, args, pattern):
     out = run_example(script, *args)
     assert out.returncode == 0, out.stdout + out.stderr
     assert re.search(pattern, out.stdout, re.MULTILINE), out.stdout
-    assert out.stderr.strip() == "", out.stderr
+    # nothing on stderr but, on a fresh numba cache, the one-line notice of the first compile
+    other = [line for line in out.stderr.splitlines()
+             if line.strip() and not line.startswith("dualkin: compiling ")]
+    assert other == [], out.stderr
 
 
 def test_cayley_integration_reports_every_form():

@@ -29,8 +29,9 @@ _FOUND: bool | None = None
 _WARNED = False
 _NOTICE_GIVEN = False
 
-#: seconds a first call may take before the notice is printed (a cached load takes less)
-NOTICE_AFTER = 0.5
+#: seconds a first call may take before the notice is printed: loading the kernels from
+#: numba's cache takes 0.3–0.6 s here, compiling them 5–10 s
+NOTICE_AFTER = 1.5
 
 
 def numba_available() -> bool:
