@@ -24,7 +24,7 @@ from tolerances import FK_PLACEMENT, FK_VELOCITY, KERNEL_REFERENCE, KERNEL_REFER
 pin = pytest.importorskip("pinocchio")
 
 from dualkin import _compiled, _threads  # noqa: E402
-from dualkin.bridge import DualModel, engine  # noqa: E402
+from dualkin.bridge import DualModel, engine, warmup  # noqa: E402
 from dualkin.bridge.data import BLOCK  # noqa: E402
 from dualkin.bridge.model import (  # noqa: E402
     NonUnitConfigurationError,
@@ -39,7 +39,7 @@ PIN_REF = {"local": pin.LOCAL, "world": pin.WORLD, "local_world_aligned": pin.LO
 @pytest.fixture(scope="module", autouse=True)
 def compiled():
     """Compile (or load from numba's cache) once for the module."""
-    return engine.warm_up()
+    return warmup.warm_up()
 
 
 _MODELS: dict = {}
@@ -417,6 +417,36 @@ def test_a_forked_child_computes():
     """)
     assert out.returncode == 0, out.stderr
     assert "child 0" in out.stdout
+
+
+def test_the_model_module_is_at_the_bottom_of_the_bridge():
+    """Nothing dualkin.bridge.model imports, at any level of any file, imports it back."""
+    import ast
+    from pathlib import Path
+
+    import dualkin.bridge
+
+    root = Path(dualkin.bridge.__file__).parent
+
+    def imports(name):
+        tree = ast.parse((root / f"{name}.py").read_text())
+        out = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.level == 1:
+                if node.module:
+                    out.add(node.module.split(".")[0])
+                else:
+                    out.update(a.name for a in node.names)
+        return {m for m in out if (root / f"{m}.py").exists()}
+
+    seen, todo = set(), list(imports("model"))
+    while todo:
+        m = todo.pop()
+        if m not in seen:
+            seen.add(m)
+            todo.extend(imports(m))
+    assert "model" not in seen, f"model.py is imported back through {sorted(seen)}"
+    assert {"engine", "joints", "data", "result", "kernels", "reference"} <= seen
 
 
 def test_import_dualkin_bridge_does_not_import_numba():

@@ -90,7 +90,7 @@ def _packed(dm):
     """``(FK kernel, ints, reals, units, unit tolerance)`` of a model, made once, kept on it."""
     packed = dm.__dict__.get("_packed")
     if packed is None:
-        from .model import UNIT_BLOCK_TOLERANCE
+        from .joints import UNIT_BLOCK_TOLERANCE
 
         ints, reals = kernels().pack(dm)
         units = np.array([(s, n) for s, n, _, _ in dm.unit_blocks], dtype=np.int64)
@@ -121,9 +121,8 @@ def forward_kinematics(dm, q, v=None, *, data=None, backend="auto", non_unit="wa
                                                            and v.shape[:-1] == q.shape[:-1])):
         batch = q.shape[:-1]  # the common case: nothing to convert, the kernel checks the rest
     else:
-        qc = dm.check_configuration(q, non_unit) if be == "numpy" else _as_rows(dm, q, "q")
-        vc = None if v is None else (dm.check_velocity(v) if be == "numpy"
-                                     else _as_rows(dm, v, "v"))
+        qc = dm.check_configuration(q, non_unit)  # (an input that needs converting)
+        vc = None if v is None else dm.check_velocity(v)
         qc, vc, batch = dm.broadcast_batches(qc, vc)
         n = math.prod(batch)
         q2 = np.ascontiguousarray(qc.reshape(n, dm.nq))
@@ -168,18 +167,6 @@ def _reference(dm, q2, v2):
     return reference.forward_kinematics(dm, q2, v2)
 
 
-def _as_rows(dm, x, name):
-    """Type and shape checks of q or v without the value scans (the kernel does those)."""
-    from .model import _as_real
-
-    arr = np.asarray(x)
-    if arr.dtype.kind == "f" and arr.dtype != _F64 or arr.dtype.kind in "iu":
-        arr = arr.astype(np.float64)
-    if arr.dtype is _F64 and arr.ndim and arr.shape[-1] == (dm.nq if name == "q" else dm.nv):
-        return arr
-    return _as_real(arr, name, dm.nq if name == "q" else dm.nv, "nq" if name == "q" else "nv", dm)
-
-
 def _report(dm, q2, v2, batch, non_unit, flags, node_dq, node_tw) -> None:
     """What the kernel flagged: raise or warn with the numpy checks' messages (indices in the
     caller's batch shape); recompute the blocks whose angles lie beyond the kernel's trusted
@@ -198,35 +185,3 @@ def _report(dm, q2, v2, batch, non_unit, flags, node_dq, node_tw) -> None:
         if v2 is not None:
             node_tw[1:, :, rows] = tw[1:]
 
-
-def warm_up() -> dict:
-    """Compile (or load from numba's cache) every compiled kernel; ``{what: seconds}``.
-
-    Runs each batched entry point once on a small model with every joint kind: FK with and
-    without velocities, frames, twists in every reference frame, Jacobians, Cayley-n
-    coordinates and their rates. ``dualkin compile`` calls it, e.g. when building an image.
-    """
-    import time
-
-    from ..robots.all_joints import all_joints_model
-    from .model import DualModel
-
-    dm = DualModel(all_joints_model())
-    n = 512  # enough poses for the compiled Cayley and tangent paths
-    q = np.tile(dm.neutral(), (n, 1))
-    v = np.ones((n, dm.nv))
-    out = {}
-
-    def step(what, fn):
-        t = time.perf_counter()
-        value = fn()
-        out[what] = time.perf_counter() - t
-        return value
-
-    step("forward kinematics", lambda: dm.forward_kinematics(q, backend="numba"))
-    res = step("forward kinematics with twists", lambda: dm.forward_kinematics(q, v, backend="numba"))
-    step("frames and twists", lambda: [res.frame_twists(r) for r in ("local", "world", "lwa")])
-    step("Jacobians", lambda: (res.joint_jacobians(), res.frame_jacobian(1, "local"),
-                               res.frame_jacobian(1, "local_world_aligned")))
-    step("Cayley-n coordinates and rates", lambda: res.cayley_rates(3, joint=1))
-    return out

@@ -101,6 +101,11 @@ NQ_NV = {
     JointKind.ELLIPSOID: (3, 3),
 }
 
+#: a unit-norm block of q (quaternion of a free-flyer/spherical joint, (cos, sin) of an
+#: unbounded revolute or planar joint) whose norm differs from 1 by more than this is
+#: reported (warning or error, :meth:`DualModel.check_configuration`)
+UNIT_BLOCK_TOLERANCE = 1e-10
+
 #: kinds whose motion is one screw: their coefficients come from one angle θ
 ONE_DOF = (JointKind.REVOLUTE, JointKind.PRISMATIC, JointKind.HELICAL)
 

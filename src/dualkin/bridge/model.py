@@ -40,7 +40,7 @@ import numpy as np
 from .._validation import shape_text
 from ..quaternion import DualQuaternion
 from . import joints
-from .joints import NQ_NV, JointKind
+from .joints import NQ_NV, UNIT_BLOCK_TOLERANCE, JointKind
 
 __all__ = [
     "DualModel",
@@ -51,10 +51,6 @@ __all__ = [
     "UNIT_BLOCK_TOLERANCE",
 ]
 
-#: a unit-norm block of q (quaternion of a free-flyer/spherical joint, (cos, sin) of an
-#: unbounded revolute or planar joint) whose norm differs from 1 by more than this is
-#: reported (warning or error, see :meth:`DualModel.check_configuration`).
-UNIT_BLOCK_TOLERANCE = 1e-10
 
 
 class NonUnitConfigurationWarning(UserWarning):

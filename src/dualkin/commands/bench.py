@@ -112,7 +112,7 @@ def run(args) -> int:
         raise UsageError("dualkin bench needs numba: pip install numba")
     from .. import _threads
     from ..bridge import bench
-    from ..bridge.engine import warm_up
+    from ..bridge.warmup import warm_up
     from ..robots import available
 
     robots = args.robots or list(bench.BENCH_ROBOTS)

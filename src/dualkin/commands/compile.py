@@ -18,7 +18,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..bridge.engine import warm_up
+    from ..bridge.warmup import warm_up
     from ..cli import UsageError
 
     try:

@@ -105,7 +105,7 @@ def run(args) -> int:
             targets.append((name[: -len("+mimic")] if mimic else name, mimic))
     _check_names(targets)
     if backend == "numba":  # compile or load the kernels now, so that no timing includes it
-        from ..bridge.engine import warm_up
+        from ..bridge.warmup import warm_up
 
         if show:
             print("loading the kernels (the first run on a machine compiles them, ~30 s)",
