@@ -6,7 +6,7 @@ of every node (structure-of-arrays, batch last: ``(n_nodes, 8, n)`` and ``(n_nod
 and the kernels' per-block flags. A call with ``data=`` allocates nothing and returns a
 result whose arrays are views into these buffers: the next call with the same data
 overwrites them (copy what you keep), exactly as the next ``pin.forwardKinematics`` on a
-``pin.Data`` does.
+``pin.Data`` does. As with ``pin.Data``, give each Python thread a DualData of its own.
 """
 
 from __future__ import annotations
