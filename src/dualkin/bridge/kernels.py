@@ -108,19 +108,10 @@ def _rotation(rw, rx, ry, rz):
 
 @njit(inline="always", **_OPTS)
 def _act_inv(a, w0, w1, w2, u0, u1, u2):
-    """Δ(â)ᵀ (ω + εv) for a unit dual quaternion â = [r; s] (8-tuple): ``M.actInv`` on (ω; v)."""
+    """Δ(â)ᵀ (ω + εv) = Δ(â*)(ω + εv) for a unit dual quaternion â = [r; s] (8-tuple):
+    ``M.actInv`` on (ω; v), Rᵀω + ε Rᵀ(v − p × ω)."""
     rw, rx, ry, rz, sw, sx, sy, sz = a
-    R00, R01, R02, R10, R11, R12, R20, R21, R22 = _rotation(rw, rx, ry, rz)
-    o0 = R00 * w0 + R10 * w1 + R20 * w2
-    o1 = R01 * w0 + R11 * w1 + R21 * w2
-    o2 = R02 * w0 + R12 * w1 + R22 * w2
-    p0 = 2.0 * (rw * sx - sw * rx - (ry * sz - rz * sy))
-    p1 = 2.0 * (rw * sy - sw * ry - (rz * sx - rx * sz))
-    p2 = 2.0 * (rw * sz - sw * rz - (rx * sy - ry * sx))
-    l0 = R00 * u0 + R10 * u1 + R20 * u2 - (p1 * o2 - p2 * o1)
-    l1 = R01 * u0 + R11 * u1 + R21 * u2 - (p2 * o0 - p0 * o2)
-    l2 = R02 * u0 + R12 * u1 + R22 * u2 - (p0 * o1 - p1 * o0)
-    return o0, o1, o2, l0, l1, l2
+    return _act((rw, -rx, -ry, -rz, sw, -sx, -sy, -sz), w0, w1, w2, u0, u1, u2)
 
 
 @njit(inline="always", **_OPTS)
