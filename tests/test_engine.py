@@ -496,3 +496,33 @@ def test_compile_command(capsys):
     assert main(["compile"]) == 0
     out = capsys.readouterr().out
     assert "forward kinematics" in out and "Jacobians" in out and "total" in out
+
+
+def test_run_blocks_covers_every_block_once_and_reraises():
+    """The thread pool's contract, with a plain Python kernel: every block in exactly one
+    piece, one scratch per thread, a piece's exception re-raised, nothing left running."""
+    seen, owners = [], set()
+
+    def kernel(b0, b1, tag, scratch):
+        seen.extend(range(b0, b1))
+        owners.add((threading.get_ident(), id(scratch)))
+        return b1 - b0
+
+    scratches = {}
+    out = _threads.run_blocks(kernel, 37, "x", nthreads=2,
+                              per_thread=lambda k: (scratches.setdefault(k, object()),))
+    assert sorted(seen) == list(range(37)) and sum(out) == 37
+    by_thread = {}
+    for ident, sid in owners:
+        by_thread.setdefault(ident, set()).add(sid)
+    assert all(len(s) == 1 for s in by_thread.values())  # a thread keeps its own scratch
+
+    def failing(b0, b1):
+        if b0 > 0:
+            raise RuntimeError(f"block {b0}")
+        return 0
+
+    with pytest.raises(RuntimeError, match="block"):
+        _threads.run_blocks(failing, 16, nthreads=2)
+    assert _threads.run_blocks(lambda b0, b1: (b0, b1), 5, nthreads=1) == [(0, 5)]
+    _threads.set_threads(None)
