@@ -82,9 +82,9 @@ class JointKind(IntEnum):
     ELLIPSOID = 10
 
 
-# plain ints, so that numba sees compile-time constants
-FIXED, REVOLUTE, PRISMATIC, HELICAL, TRANSLATION, SPHERICAL = 0, 1, 2, 3, 4, 5
-FREEFLYER, PLANAR, SPHERICAL_ZYX, UNIVERSAL, ELLIPSOID = 6, 7, 8, 9, 10
+# the same codes as plain ints, so that numba sees compile-time constants
+(FIXED, REVOLUTE, PRISMATIC, HELICAL, TRANSLATION, SPHERICAL, FREEFLYER, PLANAR, SPHERICAL_ZYX,
+ UNIVERSAL, ELLIPSOID) = (int(k) for k in JointKind)
 
 #: (nq, nv) of each kind (an unbounded revolute joint reads nq = 2)
 NQ_NV = {

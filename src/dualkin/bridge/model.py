@@ -89,10 +89,8 @@ SUPPORTED_JOINT_TYPES = tuple(
 
 def dq_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Dual-quaternion product of two ``(8,)`` arrays [r; s] (Eq. 21)."""
-    r = joints.qmul(*a[:4], *b[:4])
-    d1 = joints.qmul(*a[:4], *b[4:])
-    d2 = joints.qmul(*a[4:], *b[:4])
-    return np.array(r + tuple(x + y for x, y in zip(d1, d2)))
+    q = DualQuaternion._new(a[:4], a[4:]) * DualQuaternion._new(b[:4], b[4:])
+    return np.concatenate([q.real, q.dual])
 
 
 def dq_from_se3(M) -> np.ndarray:
