@@ -1049,3 +1049,17 @@ def test_server_ends_when_its_parent_is_killed():
         proc.stdout.close()
         if pid is not None and pid_alive(pid):                # never leave an orphan behind
             os.kill(pid, signal.SIGKILL)
+
+
+def test_notebook_html_embeds_the_static_page():
+    import html as html_lib
+    import re
+
+    with viz.Viewer(offline=True) as v:
+        v.draw_arrow("a", [0, 0, 0], [1, 0, 0])
+        cell = v._repr_html_()
+        src = re.search(r'srcdoc="([^"]*)"', cell).group(1)
+        assert html_lib.unescape(src) == v.static_html()
+        assert 'height: 250px' in v.notebook_html(250)
+        with pytest.raises(ValueError, match="height"):
+            v.notebook_html(0)

@@ -453,6 +453,22 @@ class Viewer:
         """meshcat's self-contained page of the current scene (no network needed)."""
         return self.vis.static_html()
 
+    def notebook_html(self, height: int = 400) -> str:
+        """The current scene for a Jupyter cell: :meth:`static_html` in an ``iframe``
+        (``srcdoc``, so the saved notebook shows it with no server), ``height`` pixels
+        tall, resizable. A Viewer that ends a cell displays this (``_repr_html_``)."""
+        import html
+
+        height = int(height)
+        if height <= 0:
+            raise ValueError(f"height must be a positive number of pixels, got {height}")
+        return (f'<div style="height: {height}px; width: 100%; overflow: hidden; '
+                f'resize: both"><iframe srcdoc="{html.escape(self.static_html())}" '
+                f'style="width: 100%; height: 100%; border: none"></iframe></div>')
+
+    def _repr_html_(self) -> str:
+        return self.notebook_html()
+
     def export_html(self, path) -> Path:
         """Write :meth:`static_html` to ``path``; :class:`ExportError` names the path."""
         path = Path(path)
