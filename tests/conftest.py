@@ -38,15 +38,20 @@ def batch_shape(request):
     return request.param
 
 
+#: marker -> variable: with the variable = 1 (set by .ci/run) a skipped test of that marker fails
+REQUIRED_MARKERS = {"browser": "DUALKIN_REQUIRE_BROWSER", "notebook": "DUALKIN_REQUIRE_NOTEBOOK"}
+
+
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
-    """With DUALKIN_REQUIRE_BROWSER=1 (set by .ci/run) a skipped browser test is a failure."""
+    """With DUALKIN_REQUIRE_BROWSER=1 a skipped browser test is a failure, with
+    DUALKIN_REQUIRE_NOTEBOOK=1 a skipped notebook test (both set by .ci/run)."""
     outcome = yield
     report = outcome.get_result()
-    if (
-        os.environ.get("DUALKIN_REQUIRE_BROWSER") == "1"
-        and report.skipped
-        and item.get_closest_marker("browser") is not None
-    ):
-        report.outcome = "failed"
-        report.longrepr = f"browser test skipped but DUALKIN_REQUIRE_BROWSER=1: {report.longrepr}"
+    if not report.skipped:
+        return
+    for marker, variable in REQUIRED_MARKERS.items():
+        if os.environ.get(variable) == "1" and item.get_closest_marker(marker) is not None:
+            report.outcome = "failed"
+            report.longrepr = f"{marker} test skipped but {variable}=1: {report.longrepr}"
+            return
