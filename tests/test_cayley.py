@@ -425,6 +425,59 @@ def test_inverse_rejects_bad_input(rng):
         dc.cayley_inverse(q, 3, np.array([0, 1, 2]))
 
 
+
+# --- non-unit input: the pose functions reject what cayley_inverse rejects (issue 18) ---------
+def _non_unit_cases():
+    """2 + εi and 2 + ε (components (w, x, y, z)): |r|² − 1 = 3, the defect check_unit reports."""
+    return [DualQuaternion(np.array([2.0, 0, 0, 0]), np.array([0.0, 1.0, 0, 0])),
+            DualQuaternion(np.array([2.0, 0, 0, 0]), np.array([1.0, 0, 0, 0]))]
+
+
+def _pose_functions():
+    q1 = DualQuaternion.identity()
+    return {
+        "DualQuaternion.log": lambda q: q.log(),
+        "DualQuaternion.euler_vector": lambda q: q.euler_vector(),
+        "DualQuaternion.natural_invariants": lambda q: q.natural_invariants(),
+        "DualQuaternion.power": lambda q: q.power(0.5),
+        "natural_invariants": lambda q: dk.natural_invariants(q),
+        "sclerp": lambda q: dk.sclerp(q1, q, 0.5),
+    }
+
+
+@pytest.mark.parametrize("q", _non_unit_cases(), ids=["2+eps*i", "2+eps"])
+@pytest.mark.parametrize("name", list(_pose_functions()))
+def test_pose_functions_reject_non_unit_like_cayley_inverse(q, name):
+    """Before issue 18 these returned zeros (2 + ε) or a wrong screw (2 + εi) without a word."""
+    with pytest.raises(ValueError) as ref:
+        dc.cayley_inverse(q, 3)
+    with pytest.raises(ValueError) as got:
+        _pose_functions()[name](q)
+    assert type(got.value) is type(ref.value)
+    ref_text, got_text = str(ref.value), str(got.value)
+    assert got_text.startswith(name + ": ")
+    # the same check and tolerance: the same sentence after the argument's name
+    assert got_text.split(" must be ", 1)[1] == ref_text.split(" must be ", 1)[1]
+    assert "defect is 3 > 1e-09" in got_text
+
+
+@pytest.mark.parametrize("name", list(_pose_functions()))
+def test_pose_functions_name_the_first_non_unit_batch_index(rng, name):
+    q = random_pose(rng, (2, 3))
+    real, dual = q.real.copy(), q.dual.copy()
+    real[1, 2] = [2.0, 0, 0, 0]
+    dual[1, 2] = [0.0, 1.0, 0, 0]
+    bad = DualQuaternion(real, dual)
+    with pytest.raises(ValueError, match=r"first at batch index \(1, 2\)"):
+        _pose_functions()[name](bad)
+    with pytest.raises(ValueError, match=r"first at batch index \(1, 2\)"):
+        dc.cayley_inverse(bad, 3)
+    # within the tolerance (defect 1e-10, as rounding leaves after long products) it still works
+    near = DualQuaternion._new(q.real * (1 + 5e-11), q.dual)
+    for f in _pose_functions().values():
+        f(near)
+    dc.cayley_inverse(near, 3)
+
 def test_branch_arrays_select_per_element(rng):
     q = random_pose(rng, (4,))
     k = np.array([0, 2, 1, 3])

@@ -239,14 +239,23 @@ class DualQuaternion(DualBase):
         return cls.from_parts(cos_sqrt(s), a * sinc_sqrt(s))
 
     def log(self) -> DualVector:
-        """The dual vector **a** with exp(**a**) = q̂ for a unit q̂, |Re **a**| ∈ [0, π).
+        """The dual vector **a** with exp(**a**) = q̂ for a unit q̂, |Re **a**| ∈ [0, π) (Eq. 23).
 
-        Computed from the scalar part w and **s** = **q**·**q** without |**q**|: where
-        Re w ≥ ½ as (arcsin √s/√s) **q**, otherwise as (atan2(‖q‖, w)/‖q‖) **q** with
-        the dual part from d/dw[arccos w/√(1−w²)] — stable at 0, exact for pure
-        translations. Undefined at q̂ = −1 + ε… (a 2π rotation): ``ValueError``; use
-        :meth:`euler_vector`, which works on the pose (±q̂).
+        ``self`` batch ``(*batch,)``; returns a ``DualVector`` ``(*batch, 3)``. Computed from the
+        scalar part w and **s** = **q**·**q** without |**q**|: where Re w ≥ ½ as
+        (arcsin √s/√s) **q**, otherwise as (atan2(‖q‖, w)/‖q‖) **q** with the dual part from
+        d/dw[arccos w/√(1−w²)] — stable at 0, exact for pure translations.
+
+        Raises:
+            ValueError: q̂ is not unit (:func:`check_unit`, the check of ``cayley_inverse``,
+                naming the first batch index off), or q̂ = −1 + ε… (a 2π rotation), where the
+                log is undefined; use :meth:`euler_vector`, which works on the pose (±q̂).
         """
+        check_unit(self, "DualQuaternion.log: q")
+        return self._log()
+
+    def _log(self) -> DualVector:
+        """:meth:`log` without the unit check (for callers that checked already)."""
         w = self.scalar
         v = self.vector
         s = v.squared_norm()
@@ -284,15 +293,25 @@ class DualQuaternion(DualBase):
         """The dual Euler vector **α** of the pose, rotation angle in [0, π] (Eq. 25–26).
 
         **α** = 2 log(±q̂) with the sign making Re w ≥ 0. Matches ``pin.log6`` (docs/maths.md §2).
+        ``self`` batch ``(*batch,)``; returns a ``DualVector`` ``(*batch, 3)``. A non-unit q̂ is
+        not a pose: ``ValueError`` (:func:`check_unit`, as ``cayley_inverse``).
         """
+        check_unit(self, "DualQuaternion.euler_vector: q")
+        return self._euler_vector()
+
+    def _euler_vector(self) -> DualVector:
         flip = np.where(self.real[..., 0] < 0, -1.0, 1.0)[..., None]
         q = DualQuaternion._new(self.real * flip, self.dual * flip)
-        return q.log() * 2.0
+        return q._log() * 2.0
 
     def power(self, t) -> DualQuaternion:
-        """q̂ᵗ = exp(t log q̂) for a unit q̂ and real t (array of batch shape): screw motion."""
+        """q̂ᵗ = exp(t log q̂) for a unit q̂ and real t (array of batch shape): screw motion.
+
+        A non-unit q̂: ``ValueError`` (:func:`check_unit`).
+        """
+        check_unit(self, "DualQuaternion.power: q")
         t = np.asarray(t, dtype=np.float64)
-        return DualQuaternion.exp(self.log() * t)
+        return DualQuaternion.exp(self._log() * t)
 
     # --- actions -------------------------------------------------------------------------------
     def act_point(self, x) -> np.ndarray:
@@ -320,22 +339,30 @@ class DualQuaternion(DualBase):
         return dual_tensor_from_dual_quaternion(self)
 
     def natural_invariants(self):
-        """(dual angle α + εd, Mozzi–Chasles axis u + εu⁰) of the pose (Theorems 3–4)."""
+        """(dual angle α + εd, Mozzi–Chasles axis u + εu⁰) of the pose (Theorems 3–4).
+
+        Returns a ``DualNumber`` ``(*batch,)`` and a ``DualVector`` ``(*batch, 3)``. A non-unit
+        q̂ is not a pose: ``ValueError`` (:func:`check_unit`, as ``cayley_inverse``).
+        """
         from .tensor_maps import natural_invariants_from_euler_vector
 
-        return natural_invariants_from_euler_vector(self.euler_vector())
+        check_unit(self, "DualQuaternion.natural_invariants: q")
+        return natural_invariants_from_euler_vector(self._euler_vector())
 
 
 def sclerp(q0: DualQuaternion, q1: DualQuaternion, t) -> DualQuaternion:
     """Screw linear interpolation q̂₀ (q̂₀* q̂₁)ᵗ along the shorter way (unit q̂₀, q̂₁).
 
     ``t`` is a real array broadcasting with the batch; t = 0 gives q̂₀ and t = 1 gives q̂₁
-    (or −q̂₁, the same pose).
+    (or −q̂₁, the same pose). Non-unit q̂₀ or q̂₁: ``ValueError`` (:func:`check_unit`).
     """
+    check_unit(q0, "sclerp: q0")
+    check_unit(q1, "sclerp: q1")
+    t = np.asarray(t, dtype=np.float64)
     d = q0.quaternion_conjugate() * q1
     flip = np.where(d.real[..., 0] < 0, -1.0, 1.0)[..., None]
     d = DualQuaternion._new(d.real * flip, d.dual * flip)
-    return q0 * d.power(t)
+    return q0 * DualQuaternion.exp(d._log() * t)
 
 
 def check_unit(q: DualQuaternion, name: str, tol: float = UNIT_TOLERANCE) -> None:

@@ -13,7 +13,7 @@ import numpy as np
 from .._validation import as_float_array
 from ..algebra import DualNumber, DualTensor, DualVector
 from . import real as rq
-from .dual_quaternion import UNIT_TOLERANCE, DualQuaternion, _require_homogeneous
+from .dual_quaternion import UNIT_TOLERANCE, DualQuaternion, _require_homogeneous, check_unit
 
 __all__ = [
     "dual_tensor_from_dual_quaternion",
@@ -158,13 +158,16 @@ def natural_invariants_from_euler_vector(alpha: DualVector) -> tuple[DualNumber,
 def natural_invariants(pose) -> tuple[DualNumber, DualVector]:
     """(dual angle α + εd, Mozzi–Chasles axis u + εu⁰) of a pose (Theorems 3–4).
 
-    ``pose`` is a unit :class:`DualQuaternion` or an orthogonal :class:`DualTensor`.
+    ``pose`` is a unit :class:`DualQuaternion` or an orthogonal :class:`DualTensor`
+    (``ValueError`` otherwise, as ``cayley_inverse``); batch ``(*batch,)``. Returns a
+    ``DualNumber`` ``(*batch,)`` and a ``DualVector`` ``(*batch, 3)``.
     α ∈ [0, π]; d is the translation along the axis (the pitch distance).
     """
     if isinstance(pose, DualTensor):
         alpha = euler_vector_from_dual_tensor(pose)
     elif isinstance(pose, DualQuaternion):
-        alpha = pose.euler_vector()
+        check_unit(pose, "natural_invariants: q")
+        alpha = pose._euler_vector()
     else:
         raise TypeError(f"pose must be a DualQuaternion or DualTensor, got {type(pose).__name__}")
     return natural_invariants_from_euler_vector(alpha)
