@@ -129,8 +129,9 @@ def test_bad_inputs(panda):
         forward_kinematics_chunked(dm, lambda a, b: Q[a:b])
     with pytest.raises(ValueError, match=r"\(N, 9\)"):
         forward_kinematics_chunked(dm, Q[:, :4])
-    with pytest.raises(ValueError, match="chunk_size"):
-        forward_kinematics_chunked(dm, Q, chunk_size=0)
+    for bad in (0, -3, 2.5, True, "7"):
+        with pytest.raises(ValueError, match=rf"chunk_size must be an int >= 1, got {bad!r}"):
+            forward_kinematics_chunked(dm, Q, chunk_size=bad)
     with pytest.raises(ValueError, match="out"):
         forward_kinematics_chunked(dm, Q, out={"joint_placements": np.empty((3, 1, 8))})
     with pytest.raises(KeyError):
@@ -140,6 +141,52 @@ def test_bad_inputs(panda):
         forward_kinematics_chunked(dm, lambda a, b: Q[a:b - (a > 0)], n=10, chunk_size=4)
     with pytest.raises(ValueError, match=r"v\(0, 4\) must give an array of 4 rows.*\(9,\)"):
         forward_kinematics_chunked(dm, Q, lambda a, b: V[a], chunk_size=4)
+
+
+def test_empty_selections_are_errors_naming_them(panda):
+    """joints=[] / frames=[] raise (as in the Dask driver) instead of running for nothing;
+    keeping nothing at all needs a reduce callback."""
+    model, dm = panda
+    Q = random_configurations(model, 10, rng=0)
+    for kwargs, name in (({"joints": []}, "joints"), ({"frames": [], "joints": None}, "frames"),
+                         ({"joints": np.array([], dtype=int)}, "joints")):
+        with pytest.raises(ValueError, match=rf"^{name} must be 'all', a name/index, a"
+                                             r" non-empty list of them or None, got an empty"):
+            forward_kinematics_chunked(dm, Q, **kwargs)
+    with pytest.raises(ValueError, match="nothing to compute: joints=None and frames=None"):
+        forward_kinematics_chunked(dm, Q, joints=None)
+    seen = forward_kinematics_chunked(dm, Q, joints=None, reduce=lambda r, a, b: (a, b))
+    assert seen.reduced == [(0, 10)] and seen.joint_placements is None
+
+
+def test_out_must_be_a_dict_of_float64_arrays_that_are_computed(panda):
+    """A wrong ``out=`` is a clear error naming out, what it expects and what came (a list
+    of two arrays used to fail in dict() with an unpacking message)."""
+    model, dm = panda
+    Q = random_configurations(model, 10, rng=0)
+    V = random_velocities(model, 10, rng=1)
+    k = dm.njoints
+    two = [np.empty((10, k, 8)), np.empty((10, k, 6))]
+    with pytest.raises(TypeError, match=r"^out must be a dict \{key: array\} with keys among"
+                                        r" \('joint_placements', .*got a list of 2 items$"):
+        forward_kinematics_chunked(dm, Q, V, out=two)
+    with pytest.raises(TypeError, match=r"got a tuple of 2 items$"):
+        forward_kinematics_chunked(dm, Q, V, out=tuple(two))
+    with pytest.raises(ValueError, match=r"^out has unknown keys \['placements'\]; expected"):
+        forward_kinematics_chunked(dm, Q, out={"placements": two[0]})
+    with pytest.raises(ValueError, match=r"out\['joint_twists'\] was given but v is None"):
+        forward_kinematics_chunked(dm, Q, out={"joint_twists": two[1]})
+    with pytest.raises(ValueError, match=r"out\['frame_placements'\] was given but frames=None"):
+        forward_kinematics_chunked(dm, Q, out={"frame_placements": two[0]})
+    with pytest.raises(TypeError, match=r"out\['joint_placements'\] must be a float64 numpy"
+                                        r" array of shape \(10, 10, 8\), got a list"):
+        forward_kinematics_chunked(dm, Q, out={"joint_placements": two[0].tolist()})
+    with pytest.raises(ValueError, match=r"out\['joint_placements'\] must have dtype float64,"
+                                         r" got float32"):
+        forward_kinematics_chunked(dm, Q, out={"joint_placements": two[0].astype(np.float32)})
+    res = forward_kinematics_chunked(dm, Q, V, out=dict(zip(("joint_placements",
+                                                             "joint_twists"), two)))
+    assert res.joint_placements is two[0] and res.joint_twists is two[1]
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -154,25 +201,30 @@ def test_chunks_report_bad_entries_and_normalise_unit_blocks(backend):
     start = 3  # the free-flyer's quaternion (qx, qy, qz, qw)
     bad = Q.copy()
     bad[450, start : start + 4] *= 1.5
-    # the warning names the chunk (rows 256…511) and the row within it (450 − 256 = 194)
+    # the warning names the chunk (rows 256…511) and the row in the whole q (450)
     with pytest.warns(NonUnitConfigurationWarning,
-                      match=r"configurations 256…511 \(indices in this message count from 256\):"
-                            r" q\[3:7\], the quaternion .* \(first at batch index \(194,\)\);"
-                            r" it has been normalised") as record:
+                      match=r"^in the chunk of configurations 256…511: q\[3:7\], the quaternion"
+                            r" .* \(first at batch index \(450,\)\); it has been normalised"
+                      ) as record:
         res = forward_kinematics_chunked(dm, bad, chunk_size=256, backend=backend)
     assert len(record) == 1
     good = Q.copy()
     good[450, start : start + 4] = bad[450, start : start + 4] / 1.5
     J = np.moveaxis(reference(dm, good)._node_dq[dm.joint_node][..., : len(good)], -1, 0)
     assert np.max(np.abs(res.joint_placements - J)) <= KERNEL_REFERENCE * max(1.0, np.abs(J).max())
-    with pytest.raises(NonUnitConfigurationError, match=r"configurations 256…511 .*"
-                                                        r"batch index \(194,\).*non_unit='raise'"):
+    with pytest.raises(NonUnitConfigurationError, match=r"configurations 256…511: .*"
+                                                        r"batch index \(450,\).*non_unit='raise'"):
         forward_kinematics_chunked(dm, bad, chunk_size=256, backend=backend, non_unit="raise")
     bad[520, 7] = np.nan
-    with pytest.raises(ValueError, match=r"configurations 512…599 \(indices in this message "
-                                         r"count from 512\): q must be finite, but q\[8, 7\]"):
+    with pytest.raises(ValueError, match=r"^in the chunk of configurations 512…599: q must be"
+                                         r" finite, but q\[520, 7\] = nan"):
         with pytest.warns(NonUnitConfigurationWarning):  # (row 450, in the chunk before)
             forward_kinematics_chunked(dm, bad, chunk_size=256, backend=backend)
+    V = random_velocities(model, 600, rng=4)
+    V[300, 1] = np.inf
+    with pytest.raises(ValueError, match=r"^in the chunk of configurations 256…511: v must be"
+                                         r" finite, but v\[300, 1\] = inf"):
+        forward_kinematics_chunked(dm, Q, lambda a, b: V[a:b], chunk_size=256, backend=backend)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

@@ -67,5 +67,60 @@ def test_numpy_input_and_errors(cluster):
     assert np.max(np.abs(got[:, 4:] - ref.dual)) <= KERNEL_REFERENCE
     with pytest.raises(ValueError, match="shape"):
         forward_kinematics_dask(dm, da.zeros((10, 3)))
-    with pytest.raises(ValueError, match="nothing"):
+    with pytest.raises(ValueError, match="nothing to compute: joints=None and frames=None"):
         forward_kinematics_dask(dm, Q, joints=None)
+
+
+def test_edge_cases_as_in_the_chunked_driver():
+    """chunk_size, empty joints/frames: the same errors, word for word, as the chunked
+    driver (nothing is computed, so no scheduler is needed)."""
+    from dualkin.bridge.chunked import forward_kinematics_chunked
+
+    model = load("panda", geometry=False).model
+    dm = DualModel(model, "panda")
+    Q = random_configurations(model, 50, rng=0)
+    cases = [{"chunk_size": 0}, {"chunk_size": -1}, {"chunk_size": 2.0},
+             {"chunk_size": True}, {"joints": []}, {"joints": None, "frames": []}]
+    for kwargs in cases:
+        messages = []
+        for driver in (forward_kinematics_chunked, forward_kinematics_dask):
+            with pytest.raises(ValueError) as info:
+                driver(dm, Q, **kwargs)
+            messages.append(str(info.value))
+        assert messages[0] == messages[1], kwargs
+        name = next(iter(kwargs)) if "frames" not in kwargs else "frames"
+        assert messages[0].startswith(name), (kwargs, messages[0])
+    # a Dask q with chunk_size is rechunked; a numpy q is cut into blocks of chunk_size
+    lazy = forward_kinematics_dask(dm, Q, joints=[1], chunk_size=20)
+    assert lazy.joint_placements.chunks[0] == (20, 20, 10)
+    lazy = forward_kinematics_dask(dm, da.from_array(Q, chunks=(7, -1)), joints=[1],
+                                   chunk_size=25)
+    assert lazy.joint_placements.chunks[0] == (25, 25)
+
+
+@pytest.mark.parametrize("scheduler", ["sync", "cluster"])
+def test_bad_entry_names_its_global_row(cluster, scheduler):
+    """A NaN in row 4321 (block 4000…4999) is reported as q[4321, 2], the row of the whole
+    q (not the block's row 321), on the local scheduler and on the cluster; a non-unit
+    quaternion under non_unit='raise' likewise (as the chunked driver does)."""
+    from dualkin.bridge.model import NonUnitConfigurationError
+
+    model = load("panda", geometry=False).model
+    dm = DualModel(model, "panda")
+    Q = random_configurations(model, 5000, rng=0)
+    Q[4321, 2] = np.nan
+    lazy = forward_kinematics_dask(dm, da.from_array(Q, chunks=(1000, -1)), joints=[1],
+                                   backend="numpy")
+    kwargs = {"scheduler": "sync"} if scheduler == "sync" else {}
+    with pytest.raises(ValueError, match=r"^in the block of configurations 4000…4999: q must"
+                                         r" be finite, but q\[4321, 2\] = nan"):
+        lazy.compute(**kwargs)
+    solo = load("solo12", geometry=False).model
+    dms = DualModel(solo, "solo12")
+    S = random_configurations(solo, 300, rng=1)
+    S[250, 3:7] *= 2.0
+    lazy = forward_kinematics_dask(dms, S, chunk_size=100, backend="numpy", non_unit="raise")
+    with pytest.raises(NonUnitConfigurationError,
+                       match=r"^in the block of configurations 200…299: q\[3:7\], the"
+                             r" quaternion .*batch index \(250,\)"):
+        lazy.compute(**kwargs)

@@ -19,8 +19,10 @@ Memory: the chunk's DualData is allocated once per run; its size is bounded by
 of q (and v), plus the outputs asked for (``N·k·8·8`` bytes for k placements).
 
 A bad entry of q or v raises the error of the batched call with the chunk's range in
-front, and a non-unit block of q gets its warning (or error) the same way: the indices
-in the message count from the chunk's first configuration.
+front, and a non-unit block of q gets its warning (or error) the same way; the rows in
+the message are global (``q[4321, 2]`` is row 4321 of the whole q, whatever the chunk).
+The Dask driver (:mod:`dualkin.bridge.distributed`) shares these checks and messages:
+``chunk_size`` an int ≥ 1, ``joints``/``frames`` not empty lists, global row numbers.
 
 ``progress=True`` shows a tqdm bar (``pip install tqdm``, in the ``fast`` extra) over the
 configurations; ``progress`` may also be a callable ``progress(done, total)``.
@@ -28,8 +30,10 @@ configurations; ``progress`` may also be a callable ``progress(done, total)``.
 
 from __future__ import annotations
 
+import re
 import time
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -92,16 +96,48 @@ class ChunkedResult:
 
 
 def _indices(sel, lookup, count: int, what: str) -> np.ndarray:
+    """Indices of ``joints=`` / ``frames=``: ``"all"``, a name/index, a non-empty list of
+    them, or None (nothing). An empty list is an error, not a silent nothing."""
     if sel is None:
         return np.zeros(0, dtype=np.int64)
     if isinstance(sel, str) and sel == "all":
         return np.arange(count, dtype=np.int64)
     if isinstance(sel, (str, int, np.integer)):
         sel = [sel]
+    if len(sel) == 0:
+        raise ValueError(f"{what} must be 'all', a name/index, a non-empty list of them or None,"
+                         f" got an empty {type(sel).__name__}")
     out = np.array([lookup(s) for s in sel], dtype=np.int64)
     if out.ndim != 1:
         raise ValueError(f"{what} must be 'all', a name/index or a list of them, got {sel!r}")
     return out
+
+
+def _check_chunk_size(chunk_size) -> int:
+    """``chunk_size`` as an int ≥ 1, or a ``ValueError`` (both drivers)."""
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) \
+            or chunk_size < 1:
+        raise ValueError(f"chunk_size must be an int >= 1, got {chunk_size!r}")
+    return int(chunk_size)
+
+
+#: what ``out=`` may hold
+OUT_KEYS = ("joint_placements", "joint_twists", "frame_placements", "frame_twists")
+
+
+def _check_out(out) -> dict:
+    """``out=`` as a dict, or a ``TypeError``/``ValueError`` naming what came."""
+    if out is None:
+        return {}
+    if not isinstance(out, Mapping):
+        what = f"a {type(out).__name__}" + (f" of {len(out)} items" if hasattr(out, "__len__")
+                                             else "")
+        raise TypeError(f"out must be a dict {{key: array}} with keys among {OUT_KEYS},"
+                        f" got {what}")
+    unknown = [k for k in out if k not in OUT_KEYS]
+    if unknown:
+        raise ValueError(f"out has unknown keys {unknown}; expected keys among {OUT_KEYS}")
+    return dict(out)
 
 
 def _source(x, n, name: str, width: int, dm: DualModel):
@@ -177,14 +213,17 @@ def forward_kinematics_chunked(
         v: velocities, the same way (``(N, nv)`` or ``v(start, stop)``), or None.
         n: number of configurations (needed with samplers).
         joints: joints whose placements (and twists) are kept: ``"all"`` (default), a
-            name/index, a list, or None.
-        frames: frames to keep likewise (default None).
+            name/index, a non-empty list, or None (an empty list raises ``ValueError``).
+        frames: frames to keep likewise (default None). With neither joints nor frames
+            kept, ``reduce`` is required (else ``ValueError``: nothing to compute).
         reduce: optional ``reduce(result, start, stop)`` called per chunk with the chunk's
             :class:`~dualkin.bridge.result.KinematicsResult` (its buffers are reused: copy
             what you keep); return values are collected in ``ChunkedResult.reduced``.
         out: optional dict of preallocated outputs (``"joint_placements"``,
             ``"joint_twists"``, ``"frame_placements"``, ``"frame_twists"``) of the shapes
-            above, e.g. ``np.memmap`` files for results larger than memory.
+            above, e.g. ``np.memmap`` files for results larger than memory. Another type
+            raises ``TypeError``; an unknown key, a wrong shape or an output that is not
+            computed (twists without ``v``) raises ``ValueError``.
         chunk_size: configurations per chunk, ≥ 1 (default :func:`default_chunk_size`).
         chunk_bytes: memory budget of the reused buffers when ``chunk_size`` is None.
         progress: True for a tqdm bar, or a callable ``progress(done, total)``.
@@ -204,24 +243,33 @@ def forward_kinematics_chunked(
     with_v = fetch_v is not None
     jsel = _indices(joints, dm.joint_id, dm.njoints, "joints")
     fsel = _indices(frames, dm.frame_id, dm.nframes, "frames")
+    if jsel.size + fsel.size == 0 and reduce is None:
+        raise ValueError("nothing to compute: joints=None and frames=None keep nothing;"
+                         " give joints, frames and/or reduce")
     if chunk_size is None:
         chunk_size = default_chunk_size(dm, with_v, fsel.size > 0, chunk_bytes)
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) \
-            or chunk_size < 1:
-        raise ValueError(f"chunk_size must be an int >= 1, got {chunk_size!r}")
-    chunk_size = int(chunk_size)
+    chunk_size = _check_chunk_size(chunk_size)
+    out = _check_out(out)
     resolved = resolve_backend(backend)
     res = ChunkedResult(n=N, joints=jsel, frames=fsel, chunk_size=chunk_size, backend=resolved)
-    out = dict(out or {})
 
     def alloc(key, k, width, wanted):
         if not wanted or k == 0:
+            if key in out:
+                why = "v is None (no twists are computed)" if k else \
+                    f"{key.split('_')[0]}s=None keeps none"
+                raise ValueError(f"out[{key!r}] was given but {why}: nothing would be written")
             return None
         arr = out.get(key)
         if arr is None:
             arr = np.empty((N, k, width))
+        elif not isinstance(arr, np.ndarray):
+            raise TypeError(f"out[{key!r}] must be a float64 numpy array of shape"
+                            f" {(N, k, width)}, got a {type(arr).__name__}")
         elif tuple(arr.shape) != (N, k, width):
             raise ValueError(f"out[{key!r}] must have shape {(N, k, width)}, got {arr.shape}")
+        elif arr.dtype != np.float64:  # a cast on writing would lose digits silently
+            raise ValueError(f"out[{key!r}] must have dtype float64, got {arr.dtype}")
         return arr
 
     res.joint_placements = alloc("joint_placements", jsel.size, 8, True)
@@ -241,7 +289,8 @@ def forward_kinematics_chunked(
             if vc is not None and (vc.ndim != 2 or vc.shape[0] != b - a):
                 _bad_chunk("v", a, b, vc)
             t0 = time.perf_counter()
-            result = _chunk(dm, qc, vc, data, resolved, non_unit, a, b)
+            result = located_forward_kinematics(dm, qc, vc, a, b, "chunk", data=data,
+                                                backend=resolved, non_unit=non_unit)
             res.seconds_fk += time.perf_counter() - t0
             m = b - a
             if res.joint_placements is not None:
@@ -267,18 +316,31 @@ def forward_kinematics_chunked(
     return res
 
 
-def _chunk(dm, qc, vc, data, backend, non_unit, a, b):
-    """One chunk's FK; errors and non-unit warnings say which chunk (indices count from a)."""
-    where = f"in the chunk of configurations {a}…{b - 1} (indices in this message count from {a})"
+_ROW = re.compile(r"\b([qv])\[(\d+), ")
+_BATCH_INDEX = re.compile(r"batch index \((\d+),\)")
+
+
+def _global_rows(message: str, a: int) -> str:
+    """An engine message about rows of a 2-D piece of q/v starting at global row ``a``,
+    with global rows: ``q[321, 2]`` → ``q[4321, 2]``, ``batch index (194,)`` → ``(450,)``."""
+    message = _ROW.sub(lambda m: f"{m[1]}[{int(m[2]) + a}, ", message)
+    return _BATCH_INDEX.sub(lambda m: f"batch index ({int(m[1]) + a},)", message)
+
+
+def located_forward_kinematics(dm, qc, vc, a: int, b: int, what: str, **kwargs):
+    """``dm.forward_kinematics(qc, vc, **kwargs)`` on rows ``a … b − 1`` of q (a chunk or a
+    Dask block): its errors and non-unit warnings name that range and count rows globally."""
+    where = f"in the {what} of configurations {a}…{b - 1}"
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", NonUnitConfigurationWarning)
-            result = dm.forward_kinematics(qc, vc, data=data, backend=backend, non_unit=non_unit)
+            result = dm.forward_kinematics(qc, vc, **kwargs)
     except (ValueError, TypeError) as exc:
-        raise type(exc)(f"{where}: {exc}") from exc
+        raise type(exc)(f"{where}: {_global_rows(str(exc), a)}") from exc
     for w in caught:
         if issubclass(w.category, NonUnitConfigurationWarning):
-            warnings.warn(f"{where}: {w.message}", w.category, stacklevel=3)
+            warnings.warn(f"{where}: {_global_rows(str(w.message), a)}", w.category,
+                          stacklevel=3)
         else:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     return result

@@ -12,6 +12,11 @@ its cache). Install with ``pip install 'dualkin[scale]'``.
 Layout of the results (docs/design.md conventions): placements ``(N, k, 8)`` unit dual
 quaternions ``[r_w, r_x, r_y, r_z, s_w, s_x, s_y, s_z]`` (== ``data.oMi`` / ``data.oMf``),
 twists ``(N, k, 6)`` LOCAL (ω, v) (== ``data.v`` / ``getFrameVelocity(LOCAL)``).
+
+Edge cases behave as in the chunked driver (:mod:`dualkin.bridge.chunked`, whose checks
+this module uses): ``chunk_size`` must be an int ≥ 1, an empty ``joints``/``frames`` list
+is a ``ValueError``, and a bad entry of q or v raises (on ``compute``) an error naming the
+block's range and the entry's global row (``q[4321, 2]``, not its row in the block).
 """
 
 from __future__ import annotations
@@ -20,7 +25,10 @@ import numpy as np
 
 from .model import DualModel
 
-__all__ = ["forward_kinematics_dask", "DaskKinematics"]
+__all__ = ["forward_kinematics_dask", "DaskKinematics", "DEFAULT_BLOCK"]
+
+#: configurations per block of a numpy q wrapped without ``chunk_size``
+DEFAULT_BLOCK = 65536
 
 
 class DaskKinematics:
@@ -57,10 +65,15 @@ class DaskKinematics:
         return out
 
 
-def _block(qb, *rest, dm: DualModel, jnodes, fsel, with_v, backend, non_unit):
-    """One Dask block: FK of ``qb`` ``(m, nq)`` → ``(m, k, 8 or 14)``."""
-    res = dm.forward_kinematics(qb, rest[0] if with_v else None, backend=backend,
-                                non_unit=non_unit)
+def _block(qb, *rest, dm: DualModel, jnodes, fsel, with_v, backend, non_unit,
+           block_info=None):
+    """One Dask block: FK of ``qb`` ``(m, nq)`` → ``(m, k, 8 or 14)``; errors and warnings
+    count rows in the whole q (``block_info``: where the block lies, given by Dask)."""
+    from .chunked import located_forward_kinematics
+
+    a = 0 if not block_info else int(block_info[0]["array-location"][0][0])
+    res = located_forward_kinematics(dm, qb, rest[0] if with_v else None, a, a + len(qb),
+                                     "block", backend=backend, non_unit=non_unit)
     rows = [res._node_dq[jnodes]]
     if with_v:
         rows = [np.concatenate([rows[0], res._node_tw[jnodes]], axis=1)]
@@ -78,6 +91,7 @@ def forward_kinematics_dask(
     *,
     joints="all",
     frames=None,
+    chunk_size: int | None = None,
     backend: str = "auto",
     non_unit: str = "warn",
 ) -> DaskKinematics:
@@ -86,10 +100,12 @@ def forward_kinematics_dask(
     Args:
         dm: the :class:`~dualkin.bridge.model.DualModel`.
         q: ``dask.array.Array`` of configurations, chunked along axis 0 only (a numpy
-            array is wrapped with ``dask.array.from_array`` in chunks of 65536).
+            array is wrapped with ``dask.array.from_array`` in blocks of ``chunk_size``).
         v: velocities ``(N, nv)`` chunked like q, or None.
         joints, frames: what to keep, as in
-            :func:`dualkin.bridge.chunked.forward_kinematics_chunked`.
+            :func:`dualkin.bridge.chunked.forward_kinematics_chunked` (at least one kept).
+        chunk_size: configurations per block, an int ≥ 1: a numpy q is cut into blocks of
+            this many (default 65536), a Dask q is rechunked to it (default: its blocks).
         backend: ``"auto"`` | ``"numba"`` | ``"numpy"``, used on the workers.
         non_unit: policy for non-unit quaternion / (cos, sin) blocks of q.
 
@@ -102,10 +118,18 @@ def forward_kinematics_dask(
         raise ImportError(
             "forward_kinematics_dask needs dask: pip install 'dualkin[scale]'"
         ) from exc
-    from .chunked import _indices
+    from .chunked import _check_chunk_size, _indices
 
+    if chunk_size is not None:
+        chunk_size = _check_chunk_size(chunk_size)
     if not isinstance(q, da.Array):
-        q = da.from_array(np.asarray(q), chunks=(65536, -1))
+        q = np.asarray(q)
+        if q.ndim != 2 or q.shape[1] != dm.nq:
+            raise ValueError(f"q must be an array of shape (N, {dm.nq}) for robot"
+                             f" '{dm.name}', got shape {q.shape}")
+        q = da.from_array(q, chunks=(chunk_size or DEFAULT_BLOCK, -1))
+    elif chunk_size is not None:
+        q = q.rechunk({0: chunk_size})
     if q.ndim != 2 or q.shape[1] != dm.nq:
         raise ValueError(
             f"q must be a dask array of shape (N, {dm.nq}) for robot '{dm.name}', got {q.shape}"
@@ -124,7 +148,8 @@ def forward_kinematics_dask(
     jsel = _indices(joints, dm.joint_id, dm.njoints, "joints")
     fsel = _indices(frames, dm.frame_id, dm.nframes, "frames")
     if jsel.size + fsel.size == 0:
-        raise ValueError("nothing to compute: give joints and/or frames")
+        raise ValueError("nothing to compute: joints=None and frames=None keep nothing;"
+                         " give joints and/or frames")
     width = 14 if with_v else 8
     k = jsel.size + fsel.size
     packed = da.map_blocks(
