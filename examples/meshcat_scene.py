@@ -20,6 +20,7 @@ import tempfile
 from pathlib import Path
 
 from dualkin import viz
+from dualkin.viz.transport import static_html
 
 
 def main(argv=None) -> int:
@@ -35,10 +36,10 @@ def main(argv=None) -> int:
         f"{args.robot}.html")
     with viz.view(args.robot, animate=True, n=args.n, cayley=args.cayley, html=html,
                   png=args.png) as v:
-        for line in v.scene.summary():
+        for line in v.dual_geometry.summary():
             print(line)
         print(f"overlays: {', '.join(v.overlay_names)}")
-    anim = viz.scene_animation(viz.read_scene_commands(html.read_text(encoding="utf-8")))
+    anim = static_html.scene_animation(static_html.read_scene_commands(html.read_text(encoding="utf-8")))
     frames = {len(a.frames) for a in anim.values()}
     print(f"meshcat_scene: wrote {html} ({html.stat().st_size / 1e6:.1f} MB, {len(anim)} animated"
           f" nodes, {frames.pop() if len(frames) == 1 else sorted(frames)} key frames)"

@@ -58,8 +58,6 @@ def test_cayley_integration_reports_every_form():
 
 
 def test_meshcat_scene_writes_html_and_leaves_no_process(tmp_path):
-    from dualkin import viz
-
     marker = uuid.uuid4().hex
     html = tmp_path / "scene.html"
     try:
@@ -67,7 +65,9 @@ def test_meshcat_scene_writes_html_and_leaves_no_process(tmp_path):
         assert out.returncode == 0, out.stderr
         assert re.search(rf"^meshcat_scene: wrote {re.escape(str(html))} \(.* 10 key frames\)$",
                          out.stdout, re.MULTILINE), out.stdout
-        anim = viz.scene_animation(viz.read_scene_commands(html.read_text()))
+        from dualkin.viz.transport import static_html
+
+        anim = static_html.scene_animation(static_html.read_scene_commands(html.read_text()))
         assert {len(a.frames) for a in anim.values()} == {10}
         assert wait_no_marked(marker) == []
     finally:

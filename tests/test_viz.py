@@ -4,7 +4,6 @@ integration) against Pinocchio, the static-HTML reader, the meshcat server lifec
 
 from __future__ import annotations
 
-import importlib
 import os
 import signal
 import socket
@@ -23,7 +22,7 @@ from tolerances import (
     VIZ_PARENT_DEATH_GRACE,
     VIZ_TRAJECTORY_FD,
 )
-from viz_helpers import SRC, env_with_src, pid_alive, wait_dead
+from viz_helpers import SRC, env_with_src, joint_screw_axes, pid_alive, wait_dead
 
 pytest.importorskip("meshcat")
 pin = pytest.importorskip("pinocchio")
@@ -31,8 +30,14 @@ erd = pytest.importorskip("example_robot_data")
 
 from dualkin import viz  # noqa: E402
 from dualkin.robots import load  # noqa: E402
-from dualkin.viz import geometry as G  # noqa: E402
+from dualkin.viz.app import dual_geometry, trajectory  # noqa: E402
+from dualkin.viz.scene import geometry as G  # noqa: E402
+from dualkin.viz.scene import overlays, protocol  # noqa: E402
+from dualkin.viz.scene import robot as vrobot  # noqa: E402
+from dualkin.viz.scene import viewer as vviewer  # noqa: E402
 from dualkin.viz.testing import FakeVisualizer  # noqa: E402
+from dualkin.viz.transport import png as vpng  # noqa: E402
+from dualkin.viz.transport import static_html  # noqa: E402
 
 PARENT_DEATH_GRACE = VIZ_PARENT_DEATH_GRACE
 
@@ -49,7 +54,7 @@ def panda():
 
 @pytest.fixture(scope="module")
 def panda_fk(panda):
-    return viz.pinocchio_placements(panda.model)
+    return dual_geometry.pinocchio_placements(panda.model)
 
 
 @pytest.fixture
@@ -99,7 +104,7 @@ def test_only_viz_imports_meshcat():
 def test_fake_and_real_visualizer_follow_the_protocol():
     import meshcat
 
-    assert isinstance(FakeVisualizer(), viz.VisualizerLike)
+    assert isinstance(FakeVisualizer(), protocol.VisualizerLike)
     for name in ("__getitem__", "set_object", "set_transform", "set_property", "delete",
                  "set_animation", "static_html"):
         assert callable(getattr(meshcat.Visualizer, name))
@@ -162,8 +167,8 @@ def test_geometry_placements_equal_pinocchio(panda, rng):
     model, gmodel = panda.model, panda.visual_model
     data, gdata = model.createData(), gmodel.createData()
     qs = [pin.randomConfiguration(model) for _ in range(3)]
-    oMi = viz.pinocchio_placements(model)(np.array(qs))            # (3, njoints, 4, 4)
-    names, parents, placements, scales = viz.robot.geometry_arrays(gmodel)
+    oMi = dual_geometry.pinocchio_placements(model)(np.array(qs))            # (3, njoints, 4, 4)
+    names, parents, placements, scales = vrobot.geometry_arrays(gmodel)
     oMg = G.geometry_placements(oMi, parents, placements, scales)   # batched
     for t, q in enumerate(qs):
         pin.forwardKinematics(model, data, q)
@@ -201,7 +206,7 @@ def test_colors():
 
 
 # --- overlays on the fake ------------------------------------------------------------------
-OV = viz.OVERLAY_ROOT
+OV = vviewer.OVERLAY_ROOT
 
 
 def test_draw_line_node_transform_and_cylinder(viewer, fake):
@@ -251,7 +256,7 @@ def test_triad_node_transform_is_the_given_pose(viewer, fake, rng):
         head = fake.transforms[f"{OV}/frame/{axis}/head"]
         assert np.allclose(head[:3, 1], np.eye(3)[k])              # local axis
         mat = fake.objects[f"{OV}/frame/{axis}/head"]["materials"][0]
-        assert mat["color"] == viz.overlays.AXIS_COLORS[k]
+        assert mat["color"] == overlays.AXIS_COLORS[k]
 
 
 def test_triads_batch(viewer, fake, rng):
@@ -393,7 +398,7 @@ def test_robot_nodes_and_placements(viewer, fake, panda, panda_fk):
     pin.updateGeometryPlacements(panda.model, data, panda.visual_model, gdata)
     assert len(robot.node_paths) == panda.visual_model.ngeoms
     for k, path in enumerate(robot.node_paths):
-        assert path == f"{viz.ROBOT_ROOT}/panda/visuals/{panda.visual_model.geometryObjects[k].name}"
+        assert path == f"{vviewer.ROBOT_ROOT}/panda/visuals/{panda.visual_model.geometryObjects[k].name}"
         assert path in fake.objects                            # the mesh was loaded
         assert np.allclose(fake.transforms[path], gdata.oMg[k].homogeneous, atol=VIZ_EXACT)
         assert np.array_equal(fake.transforms[path], sent[k])
@@ -415,7 +420,7 @@ def test_ghost_robot_is_translucent_geometry_only(viewer, fake, panda, panda_fk)
 
 def test_animation_keyframes_read_back(viewer, fake, panda, panda_fk):
     T = 7
-    Q = viz.sweep(panda.model, n=T)
+    Q = viz.SmoothSweep(panda.model, n=T).configurations
     oMi = panda_fk(Q)
     robot = viewer.add_robot(panda.model, panda.visual_model)
     ghost = viewer.add_robot(panda.model, panda.visual_model, name="ghost", opacity=0.3)
@@ -423,8 +428,8 @@ def test_animation_keyframes_read_back(viewer, fake, panda, panda_fk):
     viewer.animate(robot, oMi, fps=12, ghost=ghost, ghost_joint_placements=oMi[::-1],
                    ee_placements=ee, play=False)
     html = fake.static_html()
-    commands = viz.read_scene_commands(html)
-    anim = viz.scene_animation(commands)
+    commands = static_html.read_scene_commands(html)
+    anim = static_html.scene_animation(commands)
     oMg = robot.geometry_placements(oMi)
     ngeom = len(robot.node_paths)
     assert len(anim) == 2 * ngeom + 1
@@ -434,7 +439,7 @@ def test_animation_keyframes_read_back(viewer, fake, panda, panda_fk):
         assert np.allclose(node.times, np.arange(T) / 12)
         assert np.allclose(node.matrices, oMg[:, k], atol=VIZ_ANIMATION)
         # the static pose is frame 0
-        assert np.allclose(viz.scene_transforms(commands)[path], oMg[0, k], atol=VIZ_EXACT)
+        assert np.allclose(static_html.scene_transforms(commands)[path], oMg[0, k], atol=VIZ_EXACT)
     goMg = ghost.geometry_placements(oMi[::-1])
     assert np.allclose(anim[ghost.node_paths[3]].matrices, goMg[:, 3], atol=VIZ_ANIMATION)
     assert np.allclose(anim[f"{OV}/ee"].matrices, ee, atol=VIZ_ANIMATION)
@@ -447,14 +452,14 @@ def test_animation_keyframes_read_back(viewer, fake, panda, panda_fk):
 
 
 def test_animation_of_scaled_mesh_keeps_rigid_tracks(rng):
-    from dualkin.viz.animation import build_animation, rigid_part
+    from dualkin.viz.scene.animation import build_animation, rigid_part
 
     fake = FakeVisualizer()
     Ts = np.array([rand_pose(rng) for _ in range(5)])
     scaled = Ts @ np.diag([2.0, 3.0, 0.5, 1.0])
     assert np.allclose(rigid_part(scaled), Ts)
     fake.set_animation(build_animation(fake, {"/a": scaled}, fps=10))
-    node = viz.scene_animation(viz.read_scene_commands(fake.static_html()))["/a"]
+    node = static_html.scene_animation(static_html.read_scene_commands(fake.static_html()))["/a"]
     assert np.allclose(node.matrices, Ts, atol=VIZ_ANIMATION)
 
 
@@ -465,22 +470,22 @@ def test_static_html_is_self_contained_and_readable(viewer, fake, rng):
     viewer.set_overlay_visible("f", False)
     html = viewer.static_html()
     assert "MeshCat.Viewer" in html and len(html) > 500_000        # main.min.js inlined
-    assert viz.external_references(html) == []
+    assert static_html.external_references(html) == []
     assert "<script src" not in html
-    cmds = viz.read_scene_commands(html)
-    assert len(cmds) == viz.count_scene_commands(html)
-    assert np.array_equal(viz.scene_transforms(cmds)[f"{OV}/f"], T)
-    assert viz.scene_properties(cmds)[f"{OV}/f"] == {"visible": False}
-    assert set(viz.scene_objects(cmds)) >= {f"{OV}/f/x/head", f"{OV}/f/z/shaft"}
+    cmds = static_html.read_scene_commands(html)
+    assert len(cmds) == static_html.count_scene_commands(html)
+    assert np.array_equal(static_html.scene_transforms(cmds)[f"{OV}/f"], T)
+    assert static_html.scene_properties(cmds)[f"{OV}/f"] == {"visible": False}
+    assert set(static_html.scene_objects(cmds)) >= {f"{OV}/f/x/head", f"{OV}/f/z/shaft"}
     # the reader finds references when there are some
-    assert viz.external_references('<script src="https://cdn.x/three.js"></script>') == [
+    assert static_html.external_references('<script src="https://cdn.x/three.js"></script>') == [
         "https://cdn.x/three.js"]
 
 
 def test_export_html_errors_name_the_path(viewer, tmp_path):
     viewer.draw_line("l", [0, 0, 0], [1, 0, 0])
     out = viewer.export_html(tmp_path / "scene.html")
-    assert out.read_text().count('fetch("data:') == viz.count_scene_commands(out.read_text())
+    assert out.read_text().count('fetch("data:') == static_html.count_scene_commands(out.read_text())
     for bad in (tmp_path / "missing-dir" / "scene.html", tmp_path):
         with pytest.raises(viz.ExportError, match=str(bad)):
             viewer.export_html(bad)
@@ -492,12 +497,12 @@ def test_render_png_without_chromium_names_the_package(tmp_path):
     with pytest.raises(viz.ChromiumNotFoundError, match="Debian package 'chromium'"):
         viz.render_png(html, tmp_path / "s.png", executable="/nonexistent/chromium")
     with pytest.raises(viz.ChromiumNotFoundError, match="chromium"):
-        viz.render_png_cli(html, tmp_path / "s.png", executable="/nonexistent/chromium")
+        vpng.render_png_cli(html, tmp_path / "s.png", executable="/nonexistent/chromium")
 
 
 def test_sweep_respects_limits_and_frames(panda, panda_fk):
     model = panda.model
-    Q = viz.sweep(model, n=12, amplitude=2.0)
+    Q = viz.SmoothSweep(model, n=12, amplitude=2.0).configurations
     assert Q.shape == (12, model.nq)
     assert np.all(Q >= model.lowerPositionLimit) and np.all(Q <= model.upperPositionLimit)
     assert np.all(np.ptp(Q, axis=0) > 0)                       # every joint moves
@@ -505,9 +510,9 @@ def test_sweep_respects_limits_and_frames(panda, panda_fk):
     lo, hi = model.lowerPositionLimit, model.upperPositionLimit
     assert np.array_equal(Q[0], np.clip(pin.neutral(model), lo, hi))
     oMi = panda_fk(Q)
-    fid = viz.default_ee_frame(model)
-    assert model.frames[fid].name == "panda_hand_tcp"
-    oMf = viz.frame_placements(model, oMi, "panda_hand_tcp")
+    fid = model.getFrameId("panda_hand_tcp")
+    f = model.frames[fid]
+    oMf = oMi[:, f.parentJoint] @ f.placement.homogeneous
     data = model.createData()
     for t in (0, 7):
         pin.framesForwardKinematics(model, data, Q[t])
@@ -551,8 +556,8 @@ def test_trajectory_input_errors(panda):
         viz.SmoothSweep(model, fps=0)
     with pytest.raises(ValueError, match="times must lie"):
         viz.SmoothSweep(model, n=4).q(10.0)
-    assert isinstance(viz.as_trajectory(model, np.zeros((3, 9))), viz.KeyframeTrajectory)
-    assert isinstance(viz.as_trajectory(model, None), viz.SmoothSweep)
+    assert isinstance(trajectory.as_trajectory(model, np.zeros((3, 9))), viz.KeyframeTrajectory)
+    assert isinstance(trajectory.as_trajectory(model, None), viz.SmoothSweep)
 
 
 # --- the dual scene against Pinocchio --------------------------------------------------------------
@@ -563,14 +568,14 @@ def panda_robot():
 
 @pytest.fixture(scope="module")
 def animated_scene(panda_robot):
-    return viz.compute_scene(panda_robot, animate=True, n=12, fps=20)
+    return viz.compute_dual_geometry(panda_robot, animate=True, n=12, fps=20)
 
 
 @pytest.fixture(scope="module")
 def static_scene(panda_robot):
     rng = np.random.default_rng(7)
     q = pin.randomConfiguration(panda_robot.model)
-    return viz.compute_scene(panda_robot, q, v=rng.normal(size=9))
+    return viz.compute_dual_geometry(panda_robot, q, v=rng.normal(size=9))
 
 
 def pinocchio_frames(model, Q, V, fid):
@@ -602,7 +607,7 @@ def test_scene_placements_and_twists_equal_pinocchio(which, static_scene, animat
 def test_scene_screws_equal_pinocchio(static_scene):
     sc = static_scene
     # joint screw axes: Pinocchio's joint motion subspaces at the same placements
-    ref = viz.joint_screw_axes(sc.model, sc.ghost_placements[0])
+    ref = joint_screw_axes(sc.model, sc.ghost_placements[0])
     assert [a.joint for a in sc.joint_axes] == [r[0] for r in ref]
     for ax, (i, point, u, pitch) in zip(sc.joint_axes, ref):
         M = sc.ghost_placements[0, i]
@@ -671,7 +676,7 @@ def test_scene_branch_switches_of_a_spinning_joint():
     Q = np.tile(np.array(pin.neutral(model)), (K, 1))
     iq = model.joints[2].idx_q                                # c_x, (cos θ, sin θ)
     Q[:, iq], Q[:, iq + 1] = np.cos(th), np.sin(th)
-    sc = viz.compute_scene(robot, Q, fps=6, cayley=3)
+    sc = viz.compute_dual_geometry(robot, Q, fps=6, cayley=3)
     assert sc.animated and np.array_equal(sc.q, Q)               # the user's key frames
     kinds = [m.kind for m in sc.switches]
     assert "branch" in kinds and "crossing" in kinds
@@ -684,17 +689,17 @@ def test_scene_branch_switches_of_a_spinning_joint():
 
 def test_scene_input_errors(panda_robot):
     with pytest.raises(ValueError, match="unknown end-effector frame.*nope"):
-        viz.compute_scene(panda_robot, frame="nope")
+        viz.compute_dual_geometry(panda_robot, frame="nope")
     with pytest.raises(ValueError, match="nq = 9"):
-        viz.compute_scene(panda_robot, np.zeros(4))
+        viz.compute_dual_geometry(panda_robot, np.zeros(4))
     with pytest.raises(ValueError, match="static view"):
-        viz.compute_scene(panda_robot, animate=True, n=3, v=np.zeros(9))
+        viz.compute_dual_geometry(panda_robot, animate=True, n=3, v=np.zeros(9))
     with pytest.raises(ValueError, match="cayley"):
-        viz.compute_scene(panda_robot, cayley=0)
+        viz.compute_dual_geometry(panda_robot, cayley=0)
     with pytest.raises(ValueError, match="unknown robot name 'nope'"):
-        viz.compute_scene("nope")
+        viz.compute_dual_geometry("nope")
     with pytest.raises(ValueError, match="visual_model"):
-        viz.compute_scene(panda_robot.model)
+        viz.compute_dual_geometry(panda_robot.model)
 
 
 # --- the dual scene drawn on the fake ---------------------------------------------------------------
@@ -704,14 +709,14 @@ OVERLAY_NAMES_STATIC = {"displacement_axis", "twist", "ee"}
 def test_draw_scene_nodes_and_transforms(static_scene, panda_robot):
     fake = FakeVisualizer()
     vw = viz.Viewer(viewer=fake)
-    paths = viz.draw_scene(vw, static_scene)
+    paths = viz.draw_dual_geometry(vw, static_scene)
     sc = static_scene
     model = sc.model
     axes = {f"joint_axes/{model.names[a.joint]}" for a in sc.joint_axes}
     frames = {f"joint_frames/{model.names[j]}" for j in range(1, model.njoints)}
     assert set(vw.overlay_names) == axes | frames | OVERLAY_NAMES_STATIC
     assert len(axes) == 9 and fake.animation is None
-    assert fake.properties[f"{viz.OVERLAY_ROOT}/joint_frames"]["visible"] is False  # group
+    assert fake.properties[f"{vviewer.OVERLAY_ROOT}/joint_frames"]["visible"] is False  # group
     assert not any(vw.overlay_visible(f) for f in frames)
     assert all(vw.overlay_visible(n) for n in axes | OVERLAY_NAMES_STATIC)
     # robot meshes at the dual-FK placements == Pinocchio's geometry placements
@@ -721,7 +726,7 @@ def test_draw_scene_nodes_and_transforms(static_scene, panda_robot):
     pin.updateGeometryPlacements(model, data, panda_robot.visual_model, gdata)
     robot = vw.robots["robot"]
     for k, path in enumerate(robot.node_paths):
-        assert path.startswith(f"{viz.ROBOT_ROOT}/robot/visuals/")
+        assert path.startswith(f"{vviewer.ROBOT_ROOT}/robot/visuals/")
         assert np.allclose(fake.transforms[path] @ np.diag([*1 / robot.scales[k], 1]),
                            gdata.oMg[k].homogeneous, atol=VIZ_EXACT)
     # the ghost: collision geometry, translucent
@@ -734,15 +739,15 @@ def test_draw_scene_nodes_and_transforms(static_scene, panda_robot):
                            cdata.oMg[k].homogeneous, atol=VIZ_EXACT)
     assert fake.objects[ghost.node_paths[0]]["materials"][0]["opacity"] < 1
     # joint axes: node = oMi, the child line along the joint axis (Pinocchio's)
-    for i, point, u, pitch in viz.joint_screw_axes(model, [M.homogeneous for M in data.oMi]):
-        node = f"{viz.OVERLAY_ROOT}/joint_axes/{model.names[i]}"
+    for i, point, u, pitch in joint_screw_axes(model, [M.homogeneous for M in data.oMi]):
+        node = f"{vviewer.OVERLAY_ROOT}/joint_axes/{model.names[i]}"
         assert np.allclose(fake.transforms[node], data.oMi[i].homogeneous, atol=VIZ_EXACT)
         line = fake.transforms[node] @ fake.transforms[f"{node}/line"]
         assert np.allclose(np.abs(line[:3, 1] @ u), 1.0, atol=VIZ_EXACT)
         assert np.linalg.norm(np.cross(line[:3, 3] - point, u)) < 1e-10
         assert (f"{node}/helix" in fake.objects) == np.isfinite(pitch)
     for j in range(1, model.njoints):                     # joint frames: triads at oMi
-        node = f"{viz.OVERLAY_ROOT}/joint_frames/{model.names[j]}"
+        node = f"{vviewer.OVERLAY_ROOT}/joint_frames/{model.names[j]}"
         assert np.allclose(fake.transforms[node], data.oMi[j].homogeneous, atol=VIZ_EXACT)
     # the end-effector triad == Pinocchio's oMf; the displacement and twist lines
     fid = sc.ee_frame
@@ -757,10 +762,10 @@ def test_draw_scene_nodes_and_transforms(static_scene, panda_robot):
     line = fake.transforms[f"{paths['twist']}/line"]
     assert np.allclose(line[:3, 1], vel.angular / np.linalg.norm(vel.angular), atol=1e-10)
     with pytest.raises(ValueError, match="unknown overlays"):
-        viz.draw_scene(vw, sc, overlays=["nope"])
+        viz.draw_dual_geometry(vw, sc, overlays=["nope"])
     shown = viz.Viewer(viewer=FakeVisualizer())
-    viz.draw_scene(shown, sc, overlays=["joint_frames"])          # named: shown
-    assert "visible" not in shown.vis.properties.get(f"{viz.OVERLAY_ROOT}/joint_frames", {})
+    viz.draw_dual_geometry(shown, sc, overlays=["joint_frames"])          # named: shown
+    assert "visible" not in shown.vis.properties.get(f"{vviewer.OVERLAY_ROOT}/joint_frames", {})
 
 
 @pytest.mark.parametrize("name", ["planar", "spherical", "mimic"])
@@ -768,10 +773,10 @@ def test_draw_scene_of_project_robots(name):
     """The project's robots (URDF and MJCF, primitive shapes, a mimic model) on the fake:
     every visual and collision geometry placed as Pinocchio places it."""
     robot = load(name, mimic=name == "mimic")
-    sc = viz.compute_scene(robot, animate=True, n=4, fps=2)
+    sc = viz.compute_dual_geometry(robot, animate=True, n=4, fps=2)
     fake = FakeVisualizer()
     vw = viz.Viewer(viewer=fake)
-    viz.draw_scene(vw, sc)
+    viz.draw_dual_geometry(vw, sc)
     model = robot.model
     data = model.createData()
     pin.forwardKinematics(model, data, sc.q[0])
@@ -793,39 +798,39 @@ def test_animation_export_equals_batched_dual_fk(animated_scene, tmp_path):
 
     sc = animated_scene
     with viz.Viewer(offline=True) as vw:
-        paths = viz.draw_scene(vw, sc, play=False)
+        paths = viz.draw_dual_geometry(vw, sc, play=False)
         html = vw.export_html(tmp_path / "anim.html").read_text()
         robot, ghost = vw.robots["robot"], vw.robots["ghost"]
-    cmds = viz.read_scene_commands(html)
-    anim = viz.scene_animation(cmds)
+    cmds = static_html.read_scene_commands(html)
+    anim = static_html.scene_animation(cmds)
     K = sc.n_frames
     assert K == 12 and all(len(a.frames) == K for a in anim.values())
     assert all(a.fps == 20 for a in anim.values())
     assert {"ee", "ee_cayley", "ee_path"} <= set(paths)
     # the played robot poses: batched dual FK of the key frames, computed here
     oMi = DualModel(sc.model).forward_kinematics(sc.q).placements.matrix()
-    names, parents, placements, _ = viz.geometry_arrays(sc.visual_model)
+    names, parents, placements, _ = vrobot.geometry_arrays(sc.visual_model)
     oMg = oMi[:, parents] @ placements                               # (K, ngeom, 4, 4)
     for k, path in enumerate(robot.node_paths):
         assert np.allclose(anim[path].matrices, oMg[:, k], atol=VIZ_ANIMATION)
     # ... and Pinocchio's, one configuration at a time (the ghost's placements)
     ref, oMf, _ = pinocchio_frames(sc.model, sc.q, sc.v, sc.ee_frame)
-    gnames, gparents, gplacements, _ = viz.geometry_arrays(sc.ghost_model)
+    gnames, gparents, gplacements, _ = vrobot.geometry_arrays(sc.ghost_model)
     goMg = ref[:, gparents] @ gplacements
     for k, path in enumerate(ghost.node_paths):
         assert np.allclose(anim[path].matrices, goMg[:, k], atol=VIZ_ANIMATION)
     assert np.allclose(anim[paths["ee"]].matrices, oMf, atol=VIZ_ANIMATION)
     assert np.allclose(anim[paths["ee_cayley"]].matrices, oMf, atol=VIZ_CAYLEY_INTEGRATION)
     for ax in sc.joint_axes:
-        node = f"{viz.OVERLAY_ROOT}/joint_axes/{sc.model.names[ax.joint]}"
+        node = f"{vviewer.OVERLAY_ROOT}/joint_axes/{sc.model.names[ax.joint]}"
         assert np.allclose(anim[node].matrices, ref[:, ax.joint], atol=VIZ_ANIMATION)
     for j in range(1, sc.model.njoints):
-        node = f"{viz.OVERLAY_ROOT}/joint_frames/{sc.model.names[j]}"
+        node = f"{vviewer.OVERLAY_ROOT}/joint_frames/{sc.model.names[j]}"
         assert np.allclose(anim[node].matrices, ref[:, j], atol=VIZ_ANIMATION)
     options = [c for c in cmds if c["type"] == "set_animation"][0]["options"]
     assert options["play"] is False
     # the integrated path and the branch markers are in the page
-    objs = viz.scene_objects(cmds)
+    objs = static_html.scene_objects(cmds)
     assert f"{paths['ee_path']}/tube" in objs
     if sc.switches:
         assert f"{paths['branch_switches']}/spheres" in objs
@@ -833,9 +838,7 @@ def test_animation_export_equals_batched_dual_fk(animated_scene, tmp_path):
 
 def test_robot_uses_dual_fk_and_ghost_pinocchio(panda_robot, monkeypatch):
     """Perturb Pinocchio's FK as the scene sees it: only the ghost moves."""
-    view_module = importlib.import_module("dualkin.viz.view")  # (viz.view is the function)
-
-    real = view_module.pinocchio_placements
+    real = dual_geometry.pinocchio_placements
 
     def shifted(model):
         fk = real(model)
@@ -848,30 +851,30 @@ def test_robot_uses_dual_fk_and_ghost_pinocchio(panda_robot, monkeypatch):
         return f
 
     q = pin.randomConfiguration(panda_robot.model)
-    monkeypatch.setattr(view_module, "pinocchio_placements", shifted)
-    sc = viz.compute_scene(panda_robot, q)
+    monkeypatch.setattr(dual_geometry, "pinocchio_placements", shifted)
+    sc = viz.compute_dual_geometry(panda_robot, q)
     assert sc.errors["dual_fk_vs_pinocchio"] == pytest.approx(1.0)
     ref = real(panda_robot.model)(q)
     assert np.abs(sc.joint_placements - ref).max() < VIZ_EXACT
     fake = FakeVisualizer()
     vw = viz.Viewer(viewer=fake)
-    viz.draw_scene(vw, sc)
-    names, parents, placements, scales = viz.geometry_arrays(panda_robot.visual_model)
-    expected = viz.geometry_placements(ref[0], parents, placements, scales)
+    viz.draw_dual_geometry(vw, sc)
+    names, parents, placements, scales = vrobot.geometry_arrays(panda_robot.visual_model)
+    expected = G.geometry_placements(ref[0], parents, placements, scales)
     got = np.array([fake.transforms[p] for p in vw.robots["robot"].node_paths])
     assert np.abs(got - expected).max() < VIZ_EXACT
     ghost = np.array([fake.transforms[p] for p in vw.robots["ghost"].node_paths])
-    gn, gp, gpl, gs = viz.geometry_arrays(panda_robot.collision_model)
-    assert np.allclose(ghost[:, 0, 3] - viz.geometry_placements(ref[0], gp, gpl, gs)[:, 0, 3],
+    gn, gp, gpl, gs = vrobot.geometry_arrays(panda_robot.collision_model)
+    assert np.allclose(ghost[:, 0, 3] - G.geometry_placements(ref[0], gp, gpl, gs)[:, 0, 3],
                        1.0)
 
 
 def test_view_offline_and_errors(panda_robot, tmp_path):
     with viz.view(panda_robot, animate=True, n=5, substeps=4, html=tmp_path / "v.html") as vw:
         assert vw.url is None and vw.server is None
-        anim = viz.scene_animation(viz.read_scene_commands((tmp_path / "v.html").read_text()))
+        anim = static_html.scene_animation(static_html.read_scene_commands((tmp_path / "v.html").read_text()))
         assert all(len(a.frames) == 5 for a in anim.values())
-        assert vw.scene.n_frames == 5
+        assert vw.dual_geometry.n_frames == 5
         assert "/Cameras/default/rotated/<object>" in vw.vis.properties
     with pytest.raises(RuntimeError, match="closed"):
         vw.draw_line("x", [0, 0, 0], [1, 0, 0])
@@ -897,7 +900,7 @@ def test_cli_view_in_process(tmp_path, capsys):
     assert code == 0, err
     assert "dual FK vs Pinocchio" in out and "Cayley-3 integration" in out
     assert f"wrote {html}" in out and "viewer:" not in out
-    anim = viz.scene_animation(viz.read_scene_commands(html.read_text()))
+    anim = static_html.scene_animation(static_html.read_scene_commands(html.read_text()))
     assert all(len(a.frames) == 4 for a in anim.values())
     cases = [
         (["view", "nope", "--html", str(html)], "unknown robot name 'nope'"),
@@ -914,7 +917,7 @@ def test_cli_view_in_process(tmp_path, capsys):
         assert cli.main(argv) == 2, argv
         out, err = capsys.readouterr()
         assert message in err, (argv, err)
-    np.save(tmp_path / "traj.npy", viz.sweep(load("planar", geometry=False).model, n=3))
+    np.save(tmp_path / "traj.npy", viz.SmoothSweep(load("planar", geometry=False).model, n=3).configurations)
     assert cli.main(["view", "planar", "--trajectory", str(tmp_path / "traj.npy"), "--substeps",
                      "4", "--html", str(html)]) == 0
     assert "3 key frames" in capsys.readouterr().out
@@ -924,7 +927,7 @@ def test_joint_screw_axes(panda, panda_fk):
     model = panda.model
     q = pin.randomConfiguration(model)
     oMi = panda_fk(q)[0]
-    axes = viz.joint_screw_axes(model, oMi)
+    axes = joint_screw_axes(model, oMi)
     assert [a[0] for a in axes] == list(range(1, model.njoints))     # all 1-DoF
     for i, point, u, pitch in axes:
         kind = model.joints[i].shortname()
@@ -972,8 +975,8 @@ def test_viewer_owns_its_server(rng):
         pid = v.server.pid
         assert v.url.startswith("http://127.0.0.1:") and v.url.endswith("/static/")
         v.draw_triad("f", T)
-        cmds = viz.read_scene_commands(v.static_html())
-        assert np.array_equal(viz.scene_transforms(cmds)[f"{OV}/f"], T)
+        cmds = static_html.read_scene_commands(v.static_html())
+        assert np.array_equal(static_html.scene_transforms(cmds)[f"{OV}/f"], T)
     assert v.closed and wait_dead(pid, 5)
     v.close()                                                  # idempotent
 
@@ -990,7 +993,7 @@ def test_server_scene_equals_offline_recorder(panda, panda_fk):
         v.draw_line("gone", [0, 0, 0], [1, 0, 0])
         v.delete_overlay("gone")
         v.set_camera([1, 1, 1])
-        return viz.read_scene_commands(v.static_html())
+        return static_html.read_scene_commands(v.static_html())
 
     def strip(x):
         if isinstance(x, dict):
@@ -1063,3 +1066,91 @@ def test_notebook_html_embeds_the_static_page():
         assert 'height: 250px' in v.notebook_html(250)
         with pytest.raises(ValueError, match="height"):
             v.notebook_html(0)
+
+
+# --- framing: camera and ground grid ---------------------------------------------------------
+def test_frame_points_is_the_nearest_camera_that_fits(rng):
+    from dualkin.viz.scene.camera import project
+
+    P = rng.normal(size=(200, 3)) * [0.3, 0.2, 0.5] + [0.4, -0.2, 0.6]
+    for aspect in (4 / 3, 0.5, 2.0):
+        cam = viz.frame_points(P, aspect=aspect, fill=0.8)
+        np.testing.assert_allclose(cam.target, 0.5 * (P.min(0) + P.max(0)), atol=VIZ_EXACT)
+        back = (cam.position - cam.target) / np.linalg.norm(cam.position - cam.target)
+        assert 0 < back[2] < np.sin(np.deg2rad(30))          # above the target, looking down
+        xy, depth = project(cam, P, aspect)
+        assert np.all(depth > 0) and np.abs(xy).max() <= 0.8 + 1e-9
+        # nearest: 1 % closer and some point falls outside
+        closer = viz.Camera(cam.target + 0.99 * (cam.position - cam.target), cam.target)
+        assert np.abs(project(closer, P, aspect)[0]).max() > 0.8
+    # the projection is the pinhole model: the target at the centre, a point on the right
+    # edge of a 90°-wide view at x = 1
+    xy, depth = project(cam, cam.target, 1.0)
+    np.testing.assert_allclose(xy, 0.0, atol=1e-12)
+    for bad in ({"aspect": 0.0}, {"fill": 1.5}, {"elevation": 0.0}):
+        with pytest.raises(ValueError):
+            viz.frame_points(P, **bad)
+    with pytest.raises(ValueError, match="finite"):
+        viz.frame_points(np.full((2, 3), np.nan))
+    with pytest.raises(ValueError, match="differ"):
+        viz.Camera((1.0, 1.0, 1.0), (1.0, 1.0, 1.0))
+
+
+def test_grid_far_edge_fits_and_segments_are_short():
+    from dualkin.viz.scene.camera import grid_half_size, project
+
+    cam = viz.frame_points(np.array([[0, 0, 0], [0.5, 0.5, 1.0]]), aspect=4 / 3)
+    h = grid_half_size(cam, cam.target, 4 / 3, largest=50.0)
+    assert 0 < h < 50.0
+    corners = np.array([[cam.target[0] + sx * h, cam.target[1] + sy * h, 0.0]
+                        for sx in (-1, 1) for sy in (-1, 1)])
+    xy, depth = project(cam, corners, 4 / 3)
+    farthest = np.argmax(depth)
+    assert np.abs(xy[farthest]).max() <= 0.95 + 1e-6
+    # and it is the largest that fits: 5 % more and a far corner or edge leaves the picture
+    bigger = np.array([[cam.target[0] + sx * 1.05 * h, cam.target[1] + sy * 1.05 * h, 0.0]
+                       for sx in np.linspace(-1, 1, 9) for sy in (-1, 1)]
+                      + [[cam.target[0] + sx * 1.05 * h, cam.target[1] + sy * 1.05 * h, 0.0]
+                         for sx in (-1, 1) for sy in np.linspace(-1, 1, 9)])
+    xy, depth = project(cam, bigger, 4 / 3)
+    assert np.abs(xy[depth >= np.median(depth)]).max() > 0.95
+    fake = FakeVisualizer()
+    with viz.Viewer(viewer=fake) as v:
+        v.draw_ground_grid((0.2, -0.1), 1.0, spacing=0.25)
+        obj = fake.objects["/dualkin/ground/lines"]
+        assert obj["object"]["type"] == "LineSegments"
+        packed = obj["geometries"][0]["data"]["attributes"]["position"]["array"]
+        assert packed.type == 23                              # msgpack ext: float32 array
+        P = np.frombuffer(packed.data, dtype=np.float32).astype(float).reshape(-1, 2, 3)
+        lengths = np.linalg.norm(P[:, 1] - P[:, 0], axis=1)
+        assert lengths.max() <= 0.25 + 1e-6 and lengths.min() > 0
+        assert np.allclose(P[..., 2], 0.0)
+        assert P[..., 0].min() == pytest.approx(-0.8) and P[..., 0].max() == pytest.approx(1.2)
+        assert fake.properties["/Grid"]["visible"] is False      # meshcat's long lines hidden
+        v.show_grid(False)
+        assert fake.properties["/dualkin/ground"]["visible"] is False
+    with pytest.raises(ValueError, match="half_size"):
+        viz.Viewer(viewer=FakeVisualizer()).draw_ground_grid((0, 0), 0.0)
+
+
+def test_set_camera_with_a_target_moves_the_scene_root(viewer, fake):
+    viewer.set_camera((1.0, 2.0, 3.0), target=(0.5, 0.25, 0.125))
+    np.testing.assert_allclose(fake.transforms["/dualkin"][:3, 3], [-0.5, -0.25, -0.125])
+    # the camera sits at position - target, in three.js' y-up coordinates
+    assert fake.properties["/Cameras/default/rotated/<object>"]["position"] == [
+        0.5, 2.875, -1.75]
+    assert fake.properties["/Axes"]["visible"] is False
+    with pytest.raises(ValueError, match="position"):
+        viewer.set_camera((1.0, 2.0))
+
+
+def test_view_frames_the_whole_animation(panda_robot):
+    from dualkin.viz.scene.camera import project
+
+    with viz.view(panda_robot, animate=True, n=6, fps=3, width=640, height=480) as v:
+        points = v.robots["robot"].bounding_points(v.dual_geometry.joint_placements)
+        assert points.shape == (6, len(v.robots["robot"].node_paths) * 8, 3)
+        xy, depth = project(v.camera, points, 640 / 480)
+        assert np.all(depth > 0) and np.abs(xy).max() <= 0.9 + 1e-9
+        assert np.abs(xy).max() > 0.85                       # and it is tight
+        assert v.camera.target[2] > 0.1                      # aimed at the robot, not the floor

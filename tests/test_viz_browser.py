@@ -35,7 +35,12 @@ pytest.importorskip("example_robot_data")
 
 from dualkin import viz  # noqa: E402
 from dualkin.robots import load  # noqa: E402
-from dualkin.viz.render import PROFILE_PREFIX  # noqa: E402
+from dualkin.viz.scene import geometry as G  # noqa: E402
+from dualkin.viz.scene import robot as vrobot  # noqa: E402
+from dualkin.viz.scene import viewer as vviewer  # noqa: E402
+from dualkin.viz.transport import png as vpng  # noqa: E402
+from dualkin.viz.transport import static_html  # noqa: E402
+from dualkin.viz.transport.png import PROFILE_PREFIX  # noqa: E402
 
 pytestmark = [
     pytest.mark.browser,
@@ -88,25 +93,25 @@ def panda_robot():
 @pytest.fixture(scope="module")
 def scene(panda_robot):
     """panda's default sweep, 8 key frames at 4 fps, with its Cayley-3 integration."""
-    return viz.compute_scene(panda_robot, animate=True, n=8, fps=4)
+    return viz.compute_dual_geometry(panda_robot, animate=True, n=8, fps=4)
 
 
 @pytest.fixture(scope="module")
 def camera(scene):
-    """view()'s automatic camera for the scene's first key frame."""
-    names, parents, placements, _ = viz.geometry_arrays(scene.visual_model)
-    oMg = viz.geometry_placements(scene.joint_placements[0], parents, placements)
-    return viz.auto_camera(oMg[:, :3, 3])
+    """A camera framing the meshes' origins at the scene's first key frame."""
+    names, parents, placements, _ = vrobot.geometry_arrays(scene.visual_model)
+    oMg = G.geometry_placements(scene.joint_placements[0], parents, placements)
+    return viz.frame_points(oMg[:, :3, 3], aspect=W / H, fill=0.7)
 
 
-CAMERA = (1.25, 1.05, 0.85)
+CAMERA = viz.Camera((1.25, 1.05, 0.85), (0.0, 0.0, 0.0))
 
 
 def setup_scene(v: viz.Viewer, camera=CAMERA) -> None:
     v.set_background(BACKGROUND)
     v.show_grid(False)
     v.show_axes(False)
-    v.set_camera(camera)
+    v.set_camera(camera.position, target=camera.target)
 
 
 @pytest.fixture(scope="module")
@@ -116,7 +121,7 @@ def empty_image(browser, camera, tmp_path_factory):
     with viz.Viewer(offline=True) as v:
         setup_scene(v, camera)
         html = v.export_html(tmp / "empty.html")
-    return viz.read_png(browser.load(html).screenshot(tmp / "empty.png"))
+    return vpng.read_png(browser.load(html).screenshot(tmp / "empty.png"))
 
 
 def check_dual_view(shots: dict, empty: np.ndarray, scene, label: str) -> dict:
@@ -150,11 +155,11 @@ def test_static_dual_view_of_panda(browser, scene, camera, empty_image, tmp_path
     overlays visible; the animation moves; hiding everything gives the empty scene."""
     with viz.Viewer(offline=True) as v:
         setup_scene(v, camera)
-        paths = viz.draw_scene(v, scene, play=False)
+        paths = viz.draw_dual_geometry(v, scene, play=False)
         html = v.export_html(tmp_path / "panda.html")
     text = html.read_text()
-    assert viz.external_references(text) == []
-    anim = viz.scene_animation(viz.read_scene_commands(text))
+    assert static_html.external_references(text) == []
+    anim = static_html.scene_animation(static_html.read_scene_commands(text))
     assert {len(a.frames) for a in anim.values()} == {scene.n_frames}
     assert {"joint_axes/panda_joint1", "displacement_axis", "twist", "ee", "ee_cayley",
             "ee_path"} <= set(paths)
@@ -164,22 +169,23 @@ def test_static_dual_view_of_panda(browser, scene, camera, empty_image, tmp_path
     load_s = time.monotonic() - t0
     assert page.status["failed"] == 0, page.status
     assert page.requests == [], "the static page fetched from the network"
-    assert np.allclose(page.camera_world_position(), camera)
+    # the scene root is moved by -target (meshcat's orbit looks at the world origin)
+    assert np.allclose(page.camera_world_position(), camera.position - camera.target)
     page.seek(0.0)
     # the displacement axis line is where the scene data put it (cylinder along local y)
     point, u, _ = scene.displacement_screw(0)
     lo, hi = page.world_box(f"{paths['displacement_axis']}/line")
-    assert np.allclose(0.5 * (lo + hi), viz.line_foot(point, u), atol=0.02)
+    assert np.allclose(0.5 * (lo + hi) + camera.target, G.line_foot(point, u), atol=0.02)
     shots = {}
-    shots["full"] = viz.read_png(page.screenshot(tmp_path / "full.png"))
-    page.set_visible(viz.OVERLAY_ROOT, False)
-    shots["robot_ghost"] = viz.read_png(page.screenshot(tmp_path / "robot_ghost.png"))
-    page.set_visible(f"{viz.ROBOT_ROOT}/ghost", False)
-    shots["robot"] = viz.read_png(page.screenshot(tmp_path / "robot.png"))
+    shots["full"] = vpng.read_png(page.screenshot(tmp_path / "full.png"))
+    page.set_visible(vviewer.OVERLAY_ROOT, False)
+    shots["robot_ghost"] = vpng.read_png(page.screenshot(tmp_path / "robot_ghost.png"))
+    page.set_visible(f"{vviewer.ROBOT_ROOT}/ghost", False)
+    shots["robot"] = vpng.read_png(page.screenshot(tmp_path / "robot.png"))
     page.seek(scene.times[-1])                                   # the last key frame
-    end = viz.read_png(page.screenshot(tmp_path / "robot_end.png"))
-    page.set_visible(viz.ROBOT_ROOT, False)
-    hidden = viz.read_png(page.screenshot(tmp_path / "hidden.png"))
+    end = vpng.read_png(page.screenshot(tmp_path / "robot_end.png"))
+    page.set_visible(vviewer.ROBOT_ROOT, False)
+    hidden = vpng.read_png(page.screenshot(tmp_path / "hidden.png"))
     page.page.close()
     assert shots["full"].shape == (H, W, 3)
     stats = check_dual_view(shots, empty_image, scene, "static")
@@ -196,22 +202,22 @@ def test_live_dual_view_of_panda(browser, scene, camera, empty_image, tmp_path):
     with viz.Viewer() as v:
         server_pid = v.server.pid
         setup_scene(v, camera)
-        viz.draw_scene(v, scene, play=False)
-        expected = viz.count_scene_commands(v.static_html())
+        viz.draw_dual_geometry(v, scene, play=False)
+        expected = static_html.count_scene_commands(v.static_html())
         page = browser.load(v.url, expected_commands=expected)
         try:
             assert page.status["failed"] == 0, page.status
             assert all(r.startswith(v.url.rsplit("/", 2)[0]) or r.startswith("ws://")
                        for r in page.requests), page.requests        # only its own server
             page.seek(0.0)
-            shots = {"full": viz.read_png(page.screenshot(tmp_path / "live.png"))}
+            shots = {"full": vpng.read_png(page.screenshot(tmp_path / "live.png"))}
             n = page.handled
             v.set_overlays_visible(False)          # sent by the server to the open page
             page.wait_for_commands(n + 1)
-            shots["robot_ghost"] = viz.read_png(page.screenshot(tmp_path / "live_rg.png"))
+            shots["robot_ghost"] = vpng.read_png(page.screenshot(tmp_path / "live_rg.png"))
             v.robots["ghost"].set_visible(False)
             page.wait_for_commands(n + 2)
-            shots["robot"] = viz.read_png(page.screenshot(tmp_path / "live_robot.png"))
+            shots["robot"] = vpng.read_png(page.screenshot(tmp_path / "live_robot.png"))
         finally:
             page.page.close()
         assert any(server_pid == p for p, _ in descendants())
@@ -239,8 +245,8 @@ def test_render_png_both_methods(tmp_path):
         v.draw_arrow("arrow", [0.0, 0.0, 0.0], [0.0, 0.6, 0.6], radius=0.015, color=c["arrow"])
         v.set_overlay_visible("line", False)
         html = v.export_html(tmp_path / "ov.html")
-    a = viz.read_png(viz.render_png(html, tmp_path / "a.png", W, H, timeout=60))
-    b = viz.read_png(viz.render_png_cli(html, tmp_path / "b.png", W, H, timeout=60,
+    a = vpng.read_png(viz.render_png(html, tmp_path / "a.png", W, H, timeout=60))
+    b = vpng.read_png(vpng.render_png_cli(html, tmp_path / "b.png", W, H, timeout=60,
                                         virtual_time_budget_ms=4000))
     for img in (a, b):
         counts = hue_counts(img, PRIMITIVE_HUES)
@@ -258,7 +264,7 @@ def test_no_browser_or_server_left(tmp_path):
     with viz.Viewer() as v:
         setup_scene(v)
         v.draw_markers("m", [[0, 0, 0.3]], radius=0.1, color=OVERLAY_HUES["markers"][0])
-        shot = viz.read_png(v.snapshot(tmp_path / "snap.png", 320, 240))
+        shot = vpng.read_png(v.snapshot(tmp_path / "snap.png", 320, 240))
         assert hue_counts(shot, PRIMITIVE_HUES)["markers"] > VIZ_MIN_HUE_PIXELS
         browser = viz.Browser(320, 240)
         try:

@@ -27,7 +27,8 @@ pytest.importorskip("meshcat")
 pytest.importorskip("pinocchio")
 pytest.importorskip("example_robot_data")
 
-from dualkin import viz  # noqa: E402
+from dualkin.viz.transport import png as vpng  # noqa: E402
+from dualkin.viz.transport import static_html  # noqa: E402
 
 HAVE_CHROMIUM = os.path.exists("/usr/bin/chromium")
 
@@ -56,9 +57,9 @@ def test_view_writes_html_and_png_and_leaves_no_process(tmp_path):
         assert out.returncode == 0, out.stderr
         assert f"wrote {html}" in out.stdout and f"wrote {png}" in out.stdout
         assert "viewer:" not in out.stdout                     # no server was started
-        anim = viz.scene_animation(viz.read_scene_commands(html.read_text()))
+        anim = static_html.scene_animation(static_html.read_scene_commands(html.read_text()))
         assert anim and {len(a.frames) for a in anim.values()} == {6}
-        img = viz.read_png(png)
+        img = vpng.read_png(png)
         assert img.shape == (300, 400, 3)
         assert robot_pixels(img) > VIZ_ROBOT_FRACTION
         assert wait_no_marked(marker) == []

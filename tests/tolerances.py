@@ -99,3 +99,11 @@ CAYLEY_FAST_NEAR_UNIT = 1e-8
 #: (scale-relative); near the reference's singular sets and for shadow coordinates times the
 #: condition number κ of the reference's own evaluation (tests/test_fast_tangent.py)
 TANGENT_FAST_REFERENCE = 1e-14
+
+# --- framed views (tests/test_viz_framing.py, issue 18's acceptance) ---------------------
+#: the robot's pixel bounding box spans at least this fraction of the image width or height
+VIZ_FRAME_SPAN = 0.45
+#: of the image rows that show ground grid, at least this fraction lie below the robot's centre
+VIZ_FRAME_GRID_BELOW = 0.40
+#: a row "shows grid" when at least this many of its pixels differ with the grid hidden
+VIZ_FRAME_GRID_ROW_PIXELS = 3

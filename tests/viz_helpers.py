@@ -161,3 +161,35 @@ def differing(a: np.ndarray, b: np.ndarray) -> float:
 
 def hue_counts(img: np.ndarray, hues: dict[str, float]) -> dict[str, int]:
     return {name: int(hue_mask(img, hue).sum()) for name, hue in hues.items()}
+
+
+# --- independent references -----------------------------------------------------------------
+def joint_screw_axes(model, joint_placements) -> list[tuple[int, np.ndarray, np.ndarray, float]]:
+    """World screw axes ``(joint index, point, direction, pitch)`` of the 1-DoF joints at
+    one configuration's joint placements (njoints, 4, 4): revolute pitch 0, prismatic
+    pitch inf, helical its pitch, from Pinocchio's joint motion subspaces: the viz tests'
+    independent reference for the dual-FK joint axes."""
+    oMi = np.asarray(joint_placements, dtype=float)
+    out = []
+    for i in range(1, model.njoints):
+        jm = model.joints[i]
+        if jm.nv != 1:
+            continue
+        jd = jm.createData()
+        S = np.asarray(jd.S, dtype=float).reshape(6, -1)[:, 0]     # [v, ω] local
+        if not np.any(S):
+            import pinocchio as pin
+
+            jm.calc(jd, pin.neutral(model)[jm.idx_q:jm.idx_q + jm.nq])
+            S = np.asarray(jd.S, dtype=float).reshape(6, -1)[:, 0]
+        R, p = oMi[i, :3, :3], oMi[i, :3, 3]
+        v, w = R @ S[:3], R @ S[3:]
+        nw = np.linalg.norm(w)
+        if nw > 1e-12:
+            pitch = float(w @ v) / nw**2
+            # the local axis passes through the joint origin, offset by w × v_perp / |w|²
+            point = p + np.cross(w, v - pitch * w) / nw**2
+            out.append((i, point, w / nw, pitch))
+        elif np.linalg.norm(v) > 1e-12:
+            out.append((i, p, v / np.linalg.norm(v), float("inf")))
+    return out

@@ -93,8 +93,7 @@ def _numbers(values, size: int, what: str, size_name: str, robot: str):
 
 
 def _configuration(args, robot):
-    from ..robots import random_configurations
-    from ..viz import named_configuration
+    from ..robots import named_configuration, random_configurations
 
     model = robot.model
     if args.q is None:
@@ -183,8 +182,8 @@ def run(args) -> int:
 
     serve = args.open or (args.html is None and args.png is None)
     # cheap checks first: output paths and Chromium, before loading anything
-    from ..viz import check_output_path
-    from ..viz.render import ChromiumNotFoundError, RenderError, find_chromium
+    from ..viz.app.view import check_output_path
+    from ..viz.transport.png import ChromiumNotFoundError, RenderError, find_chromium
 
     for path, what in ((args.html, "HTML"), (args.png, "PNG")):
         if path is not None:
@@ -235,7 +234,7 @@ def run(args) -> int:
         print(f"dualkin view: error: {exc}", file=sys.stderr)
         return 1
     try:
-        scene = vw.scene
+        scene = vw.dual_geometry
         print(f"dualkin view — {scene.summary()[0]}")
         for line in scene.summary()[1:]:
             print(f"  {line}")

@@ -12,6 +12,7 @@ Public API::
     ALL_JOINT_TYPES                            # their JointModel.shortname() strings
     random_configurations(model, n, *, rng, outside_limits=False) -> (n, nq) array
     random_velocities(model, n, *, rng) -> (n, nv) array
+    named_configuration(model, "reference" | "neutral") -> (nq,) array
     example_names(), example_robot_status(...), status_table(rows)
     data_dir() -> Path                         # folder of the project's robot files
 """
@@ -28,7 +29,12 @@ from .example import (
 )
 from .loading import ALL_JOINTS, Robot, available, default_end_effector, load
 from .mimic import MimicTag, apply_urdf_mimic, urdf_mimic_tags
-from .sampling import configuration_layout, random_configurations, random_velocities
+from .sampling import (
+    configuration_layout,
+    named_configuration,
+    random_configurations,
+    random_velocities,
+)
 
 __all__ = [
     "ALL_JOINTS",
@@ -48,6 +54,7 @@ __all__ = [
     "example_names",
     "example_robot_status",
     "joint_types",
+    "named_configuration",
     "load",
     "project_file",
     "random_configurations",

@@ -190,3 +190,12 @@ def random_velocities(model: pin.Model, n: int, *, rng: np.random.Generator | in
     """Draw ``n`` joint velocities of ``model``: an ``(n, model.nv)`` standard-normal array."""
     gen = _check(model, n, rng)
     return gen.standard_normal((n, model.nv))
+
+
+def named_configuration(model: pin.Model, name: str = "reference") -> np.ndarray:
+    """``"neutral"`` (``pin.neutral``) or ``"reference"`` (the model's first reference
+    configuration, else neutral) as an (nq,) array."""
+    if name not in ("neutral", "reference"):
+        raise ValueError(f"configuration name must be 'neutral' or 'reference', got {name!r}")
+    refs = list(model.referenceConfigurations) if name == "reference" else []
+    return np.array(refs[0].data()) if refs else np.array(pin.neutral(model))

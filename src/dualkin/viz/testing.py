@@ -1,13 +1,13 @@
 """Test support: a fake meshcat visualizer that needs no server.
 
-``FakeVisualizer`` is :class:`dualkin.viz.recorder.SceneRecorder`: it records node names,
+``FakeVisualizer`` is :class:`dualkin.viz.transport.recorder.SceneRecorder`: it records node names,
 lowered objects, the 4x4 transforms given to ``set_transform`` and properties (``visible``
 toggles), and can still produce the static HTML. Use it as ``Viewer(viewer=FakeVisualizer())``.
 """
 
 from __future__ import annotations
 
-from .recorder import MeshcatPath, SceneRecorder
+from .transport.recorder import MeshcatPath, SceneRecorder
 
 __all__ = ["FakeVisualizer", "MeshcatPath"]
 

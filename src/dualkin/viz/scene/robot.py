@@ -22,7 +22,7 @@ import numpy as np
 
 from .geometry import as_rgba, color_int, geometry_placements
 
-__all__ = ["RobotVisual", "geometry_arrays"]
+__all__ = ["RobotVisual", "geometry_arrays", "local_boxes"]
 
 _NAME_RE = re.compile(r"[A-Za-z0-9_.\-]+")
 
@@ -36,6 +36,24 @@ def geometry_arrays(geometry_model):
     placements = np.array([np.asarray(g.placement.homogeneous) for g in objs]).reshape(-1, 4, 4)
     scales = np.array([np.asarray(g.meshScale, dtype=float) for g in objs]).reshape(-1, 3)
     return names, parents, placements, scales
+
+
+def local_boxes(geometry_model) -> np.ndarray:
+    """(ngeom, 8, 3) corners of every geometry object's axis-aligned bounding box in its
+    own frame (coal's ``aabb_local``: mesh vertices are loaded scaled by ``meshScale``); a
+    geometry without one (no coal object) contributes its origin eight times."""
+    out = np.zeros((len(geometry_model.geometryObjects), 8, 3))
+    signs = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)], dtype=float)
+    for k, g in enumerate(geometry_model.geometryObjects):
+        try:
+            g.geometry.computeLocalAABB()
+            lo = np.asarray(g.geometry.aabb_local.min_, dtype=float)
+            hi = np.asarray(g.geometry.aabb_local.max_, dtype=float)
+        except (AttributeError, RuntimeError, TypeError):
+            continue
+        if np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(hi >= lo):
+            out[k] = lo + signs * (hi - lo)
+    return out
 
 
 def _make_loader_class():
@@ -108,6 +126,15 @@ class RobotVisual:
         self.visuals_path = f"{self.path}/visuals"
         self.node_paths = [f"{self.visuals_path}/{n}" for n in self.geometry_names]
         self._nodes = [vis[p] for p in self.node_paths]
+        self._boxes = local_boxes(visual_model)
+
+    def bounding_points(self, joint_placements) -> np.ndarray:
+        """World corners (..., ngeom · 8, 3) of every visual geometry's bounding box, from
+        joint placements (..., njoints, 4, 4): what framing a camera on the robot needs."""
+        oMg = self.geometry_placements(joint_placements, scaled=False)   # (..., ngeom, 4, 4)
+        P = np.einsum("...gij,gkj->...gki", oMg[..., :3, :3], self._boxes) \
+            + oMg[..., None, :3, 3]
+        return P.reshape(*P.shape[:-3], -1, 3)
 
     def geometry_placements(self, joint_placements, scaled: bool = True) -> np.ndarray:
         """oMg (..., ngeom, 4, 4) from joint placements (..., njoints, 4, 4); with

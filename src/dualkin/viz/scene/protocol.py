@@ -1,8 +1,8 @@
 """The subset of ``meshcat.Visualizer`` that dualkin.viz uses.
 
-A real ``meshcat.Visualizer``, :class:`dualkin.viz.recorder.SceneRecorder` and the test
+A real ``meshcat.Visualizer``, :class:`dualkin.viz.transport.recorder.SceneRecorder` and the test
 fake (:class:`dualkin.viz.testing.FakeVisualizer`) all satisfy it, so a
-:class:`~dualkin.viz.viewer.Viewer` can be built on any of them (``Viewer(viewer=...)``).
+:class:`~dualkin.viz.scene.viewer.Viewer` can be built on any of them (``Viewer(viewer=...)``).
 
 Pinocchio's ``MeshcatVisualizer`` (used to load robot meshes) additionally reads
 ``node.path`` (an object with ``lower()``) and calls ``node.window.send(command)`` for

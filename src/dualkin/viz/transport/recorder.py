@@ -1,6 +1,6 @@
 """An in-process stand-in for ``meshcat.Visualizer`` + its server: records the scene.
 
-:class:`SceneRecorder` implements the :class:`~dualkin.viz.protocol.VisualizerLike`
+:class:`SceneRecorder` implements the :class:`~dualkin.viz.scene.protocol.VisualizerLike`
 subset that dualkin and Pinocchio's ``MeshcatVisualizer`` use (``__getitem__``,
 ``set_object``, ``set_transform``, ``set_property``, ``delete``, ``set_animation``,
 ``static_html``, ``window.send``, ``path``). Commands are lowered and msgpack-packed
@@ -8,7 +8,7 @@ exactly as ``meshcat.Visualizer`` sends them and stored in a scene tree with the
 semantics (``set_object`` clears the node's properties, ``delete`` drops the subtree), so
 ``static_html()`` gives the same page the server would, without a server process.
 
-It is both the offline backend of :class:`~dualkin.viz.viewer.Viewer` (``offline=True``:
+It is both the offline backend of :class:`~dualkin.viz.scene.viewer.Viewer` (``offline=True``:
 HTML/PNG export with no server) and the fake of the unit tests (``dualkin.viz.testing``):
 ``transforms``, ``objects``, ``properties``, ``commands`` expose what was drawn.
 """
@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .scene_html import _pack, build_static_html
+from .static_html import _pack, build_static_html
 
 __all__ = ["MeshcatPath", "SceneRecorder"]
 

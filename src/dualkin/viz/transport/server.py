@@ -11,7 +11,7 @@ meshcat 0.3.2 facts this module is built on (checked against its source and by r
   ``close``).
 * A ``capture_image`` request with no browser connected is re-queued by the server every
   0.3 s until a browser connects: the client blocks forever. dualkin never sends it (PNGs
-  come from headless Chromium, :mod:`dualkin.viz.render`).
+  come from headless Chromium, :mod:`dualkin.viz.transport.png`).
 
 :class:`MeshcatServer` starts ``_meshcat_server.py`` instead: chosen start ports with a
 bounded search (or a clear error), a handshake with a timeout, stderr to a log file, and

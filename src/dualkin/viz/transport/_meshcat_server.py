@@ -1,4 +1,4 @@
-"""The meshcat server process started by :class:`dualkin.viz.server.MeshcatServer`.
+"""The meshcat server process started by :class:`dualkin.viz.transport.server.MeshcatServer`.
 
 Run as a script (by file path, so the child never imports the ``dualkin`` package):
 

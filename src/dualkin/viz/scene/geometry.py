@@ -155,25 +155,27 @@ def line_from_plucker(direction, moment) -> tuple[np.ndarray, np.ndarray]:
     return np.cross(d, m) / dd, d / np.sqrt(dd)
 
 
-def screw_from_twist(omega, v, eps: float = 1e-9):
-    """Screw axis of a twist ω + εv (v = velocity of the point at the world origin).
+def screw_from_twist(omega, v):
+    """Screw axis of one twist ω + εv (v = velocity of the point at the world origin), from
+    the algebra's decomposition a = α u_a of a dual vector (Proposition 1,
+    :meth:`dualkin.algebra.DualVector.unit`) and the foot of its line.
 
     Returns ``(point, direction, angular, linear)``: the foot of the axis (closest to the
-    origin), its unit direction, the angular speed |ω| about it and the translation speed
-    along it (pitch = linear / angular). A pure translation (|ω| ≤ eps) gives the axis
-    through the origin along v with angular = 0; the zero twist raises ``ValueError``.
+    origin), its unit direction u, the angular speed |ω| = Re α and the translation speed
+    along the axis Du α (pitch = linear / angular). A pure translation (ω = 0) gives the
+    axis through the origin along v with angular = 0; the zero twist raises ``ValueError``.
     """
-    w = np.asarray(omega, dtype=float)
-    v = np.asarray(v, dtype=float)
-    nw = float(np.linalg.norm(w))
-    if nw > eps:
-        u = w / nw
-        point = np.cross(w, v) / nw**2
-        return point, u, nw, float(u @ v)
-    nv = float(np.linalg.norm(v))
-    if nv <= eps:
-        raise ValueError("zero twist has no axis")
-    return np.zeros(3), v / nv, 0.0, nv
+    from ...algebra import DualVector
+
+    t = DualVector(np.asarray(omega, dtype=float).reshape(3), np.asarray(v, dtype=float).reshape(3))
+    try:
+        alpha, line = t.unit()
+    except ValueError:
+        raise ValueError("zero twist has no axis") from None
+    angular = float(alpha.real)
+    point = t.foot_point() if angular > 0 else np.zeros(3)
+    return np.asarray(point, dtype=float), np.asarray(line.real, dtype=float), angular, \
+        float(alpha.dual)
 
 
 def helix_points(point, direction, pitch: float, radius: float, turns: float, n: int = 96,

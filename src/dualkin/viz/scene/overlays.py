@@ -4,12 +4,12 @@ paths and markers, from plain numpy inputs.
 meshcat/three.js ignore line widths (WebGL draws 1-pixel lines), so every line here is a
 thin cylinder and every arrow head a cone (``meshcat.geometry.Cylinder`` with
 ``radiusTop=0``): both are built by three.js along their local **y** axis, centred on the
-origin, the cone tip at +y (see :func:`dualkin.viz.geometry.frame_y_along`). Long or batched
+origin, the cone tip at +y (see :func:`dualkin.viz.scene.geometry.frame_y_along`). Long or batched
 shapes (polylines, helices, many markers) are one merged triangle mesh each, so a path of
 thousands of points is a single meshcat command.
 
 Each function draws the children of ``node`` (the overlay's own group node, which the
-:class:`~dualkin.viz.viewer.Viewer` creates at ``/dualkin/overlays/<name>`` and toggles
+:class:`~dualkin.viz.scene.viewer.Viewer` creates at ``/dualkin/overlays/<name>`` and toggles
 with its ``visible`` property) and returns the names of the children it made.
 meshcat is imported here only inside the functions.
 """
@@ -34,12 +34,14 @@ from .geometry import (
 __all__ = [
     "AXIS_COLORS",
     "draw_arrow",
+    "draw_grid",
     "draw_line",
     "draw_markers",
     "draw_path",
     "draw_screw_axis",
     "draw_triad",
     "draw_twist",
+    "grid_spacing",
 ]
 
 #: x, y, z axis colours of a triad
@@ -187,7 +189,7 @@ def draw_twist(node, point_on_axis, axis_direction, angular: float, linear: floa
     Draws the axis line, a straight arrow along the axis of length ``scale_linear·linear``
     (from the foot; omitted when zero) and a curved arrow about the axis sweeping
     ``scale_angular·angular`` radians (clipped to 1.9π, sense = sign; omitted when zero).
-    Use :func:`dualkin.viz.geometry.screw_from_twist` for a twist given as ω + εv.
+    Use :func:`dualkin.viz.scene.geometry.screw_from_twist` for a twist given as ω + εv.
     """
     u = unit(axis_direction)
     foot = line_foot(point_on_axis, u)
@@ -281,3 +283,46 @@ def segment_cylinders(node, p0, p1, radius: float, color=0xFFFFFF, opacity=None)
     for i in range(len(L)):
         _cylinder(node[str(i)], T[i], L[i], radius, mat)
     return [str(i) for i in range(len(L))]
+
+
+def grid_spacing(half_size: float, lines: int = 10) -> float:
+    """A round spacing (1, 2 or 5 × 10^k m) giving about ``lines`` lines per half-size."""
+    raw = max(float(half_size), 1e-6) / lines
+    k = np.floor(np.log10(raw))
+    return float(min(m * 10.0**k for m in (1, 2, 5, 10) if m * 10.0**k >= raw))
+
+
+def draw_grid(node, center, half_size: float, spacing: float | None = None,
+              color=0x9A9A9A) -> list[str]:
+    """A square ground grid (z = 0) of half-size ``half_size`` m about ``center`` (x, y),
+    lines every ``spacing`` m (default :func:`grid_spacing`), drawn as 1-pixel
+    ``LineSegments`` cut at every crossing. Short segments matter: headless Chromium's
+    software WebGL drops a line that has an end behind the camera, so a grid of long lines
+    seen from near the ground shows only as a distant band."""
+    import meshcat.geometry as mg
+
+    h = float(half_size)
+    if not h > 0 or not np.isfinite(h):
+        raise ValueError(f"grid half_size must be a positive number of metres, got {half_size}")
+    s = grid_spacing(h) if spacing is None else float(spacing)
+    if not s > 0:
+        raise ValueError(f"grid spacing must be > 0, got {spacing}")
+    c = np.asarray(center, dtype=float).reshape(-1)[:2]
+
+    def positions(lo: float, hi: float) -> np.ndarray:   # the rim and the round lines inside
+        ticks = np.arange(np.ceil(lo / s), np.floor(hi / s) + 1) * s
+        return np.unique(np.concatenate([[lo], ticks[(ticks > lo) & (ticks < hi)], [hi]]))
+
+    xs, ys = positions(c[0] - h, c[0] + h), positions(c[1] - h, c[1] + h)
+    segs = []
+    for x in xs:                                   # lines along y, cut at every crossing
+        segs.append(np.stack([np.stack([np.full(len(ys) - 1, x), ys[:-1]], -1),
+                              np.stack([np.full(len(ys) - 1, x), ys[1:]], -1)], 1))
+    for y in ys:                                   # lines along x
+        segs.append(np.stack([np.stack([xs[:-1], np.full(len(xs) - 1, y)], -1),
+                              np.stack([xs[1:], np.full(len(xs) - 1, y)], -1)], 1))
+    S = np.concatenate(segs)                       # (M, 2, 2): segment, end, xy
+    P = np.concatenate([S.reshape(-1, 2), np.zeros((2 * len(S), 1))], axis=1)
+    node["lines"].set_object(mg.LineSegments(mg.PointsGeometry(P.T.astype(np.float32)),
+                                             mg.LineBasicMaterial(color=color_int(color))))
+    return ["lines"]

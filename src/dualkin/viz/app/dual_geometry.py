@@ -1,7 +1,7 @@
 """The numbers behind a dual-kinematics view: batched dual FK, screws, twists, Cayley-n.
 
-:func:`compute_scene` turns a robot and a joint trajectory (or one configuration) into a
-:class:`DualScene` of plain numpy arrays, everything the viewer draws:
+:func:`compute_dual_geometry` turns a robot and a joint trajectory (or one configuration) into a
+:class:`DualGeometry` of plain numpy arrays, everything the viewer draws:
 
 * joint placements (K, njoints, 4, 4) and the end-effector frame's placements (K, 4, 4)
   from **batched dual FK** (:class:`dualkin.bridge.model.DualModel`, unit dual quaternions
@@ -18,7 +18,7 @@
 * animated scenes only: the end-effector pose **integrated in Cayley-n coordinates**
   (:func:`dualkin.kinematics.integrate`, RK4, form ``cayley<n>``) from its dual-FK twist
   ω(t) — the twist at every RK4 stage time comes from one batched dual FK call on the
-  trajectory's q(t), v(t) (:mod:`dualkin.viz.trajectory`) — with the branch labels at the
+  trajectory's q(t), v(t) (:mod:`dualkin.viz.app.trajectory`) — with the branch labels at the
   key frames and the chart switches (time, position, branch before → after);
 * a **ghost**: the same joint placements from Pinocchio's ``forwardKinematics``, the
   independent cross-check (``errors["dual_fk_vs_pinocchio"]``).
@@ -27,15 +27,16 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .geometry import screw_from_twist
+from ..scene.geometry import screw_from_twist
 from .trajectory import JointTrajectory, SmoothSweep, as_trajectory
 
-__all__ = ["DEFAULT_SWITCH_MARGIN", "MAX_STEP_ANGLE", "DualScene", "auto_substeps", "JointAxis", "SwitchMarker", "compute_scene",
-           "named_configuration", "resolve_robot"]
+__all__ = ["DEFAULT_SWITCH_MARGIN", "MAX_STEP_ANGLE", "DualGeometry", "JointAxis", "SwitchMarker",
+           "auto_substeps", "compute_dual_geometry", "pinocchio_placements", "resolve_robot"]
 
 #: the integrator's chart-switch threshold (radians; :func:`dualkin.kinematics.integrate`'s
 #: default): a chart switch when the Cayley-n margin falls below it
@@ -75,7 +76,7 @@ class SwitchMarker:
 
 
 @dataclass(eq=False)
-class DualScene:
+class DualGeometry:
     """Everything a dual-kinematics view draws (see the module docstring). Arrays are float64;
     K = number of key frames (1 for a static view). Placements are homogeneous 4x4."""
 
@@ -128,7 +129,7 @@ class DualScene:
 
     def twist_screw(self, k: int = 0):
         """``(point, direction, angular, linear)`` of the end effector's instantaneous screw at
-        key frame ``k`` (:func:`dualkin.viz.geometry.screw_from_twist`), or None if at rest."""
+        key frame ``k`` (:func:`dualkin.viz.scene.geometry.screw_from_twist`), or None if at rest."""
         try:
             return screw_from_twist(self.ee_omega[k], self.ee_velocity[k])
         except ValueError:
@@ -165,15 +166,24 @@ class DualScene:
         return out
 
 
-def named_configuration(model, name: str = "reference") -> np.ndarray:
-    """``"neutral"`` (``pin.neutral``) or ``"reference"`` (the model's first reference
-    configuration, else neutral) as an (nq,) array."""
+def pinocchio_placements(model) -> Callable[[np.ndarray], np.ndarray]:
+    """Pinocchio's ``forwardKinematics`` as a callable q (K, nq) → oMi (K, njoints, 4, 4):
+    the ghost, the one place viz calls Pinocchio's kinematics (its point is to be
+    Pinocchio's own FK, the independent check drawn over the dual-FK robot)."""
     import pinocchio as pin
 
-    if name not in ("neutral", "reference"):
-        raise ValueError(f"configuration name must be 'neutral' or 'reference', got {name!r}")
-    refs = list(model.referenceConfigurations) if name == "reference" else []
-    return np.array(refs[0].data()) if refs else np.array(pin.neutral(model))
+    data = model.createData()
+
+    def fk(q):
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        out = np.empty((len(q), model.njoints, 4, 4))
+        for t, qt in enumerate(q):
+            pin.forwardKinematics(model, data, qt)
+            for i in range(model.njoints):
+                out[t, i] = data.oMi[i].homogeneous
+        return out
+
+    return fk
 
 
 def resolve_robot(robot, visual_model=None, collision_model=None):
@@ -181,7 +191,7 @@ def resolve_robot(robot, visual_model=None, collision_model=None):
     :class:`dualkin.robots.Robot`, a robot name or path (:func:`dualkin.robots.load`), or a
     ``pin.Model`` (then ``visual_model`` is required)."""
     if isinstance(robot, (str, os.PathLike)):
-        from ..robots import load
+        from ...robots import load
 
         robot = load(robot)
     if hasattr(robot, "model") and hasattr(robot, "visual_model"):
@@ -201,9 +211,9 @@ def _frame_index(dm, model, frame, default) -> int:
         if default is not None:
             frame = default
         else:
-            from .view import default_ee_frame
+            from ...robots import default_end_effector
 
-            return default_ee_frame(model)
+            frame = default_end_effector(model)
     if isinstance(frame, str) and frame.isdigit():
         frame = int(frame)
     try:
@@ -238,20 +248,20 @@ def _joint_axes(model, res, oMi0: np.ndarray) -> list[JointAxis]:
     return out
 
 
-def compute_scene(robot, q=None, *, v=None, animate: bool = False, n: int = 60,
+def compute_dual_geometry(robot, q=None, *, v=None, animate: bool = False, n: int = 60,
                   fps: float = 30.0, amplitude: float = 0.6, frame=None, cayley: int = 3,
                   substeps: int | None = None,
                   switch_margin: float = DEFAULT_SWITCH_MARGIN,
                   visual_model=None, collision_model=None,
-                  ghost_geometry: str = "collision") -> DualScene:
-    """The :class:`DualScene` of a robot (see the module docstring).
+                  ghost_geometry: str = "collision") -> DualGeometry:
+    """The :class:`DualGeometry` of a robot (see the module docstring).
 
     Args:
         robot: :class:`dualkin.robots.Robot`, a name/path for :func:`dualkin.robots.load`, or
             a ``pin.Model`` with ``visual_model=``.
         q: one configuration (nq,) — a static view, or with ``animate`` the centre of the
-            default :class:`~dualkin.viz.trajectory.SmoothSweep`; a trajectory (K, nq) of
-            key frames (animated); or a :class:`~dualkin.viz.trajectory.JointTrajectory`.
+            default :class:`~dualkin.viz.app.trajectory.SmoothSweep`; a trajectory (K, nq) of
+            key frames (animated); or a :class:`~dualkin.viz.app.trajectory.JointTrajectory`.
             Default: the robot's first reference configuration, else neutral.
         v: velocity (nv,) of a static view (default: the default sweep's velocity at q), for
             the twist axis. Animated views take v from the trajectory.
@@ -268,8 +278,8 @@ def compute_scene(robot, q=None, *, v=None, animate: bool = False, n: int = 60,
     Raises ``ValueError`` for an unknown frame, a wrong q/v shape or a bad option.
     """
 
-    from ..bridge.model import DualModel
-    from .view import pinocchio_placements
+    from ...bridge.model import DualModel
+    from ...robots import named_configuration
 
     name, model, vmodel, cmodel, default_ee = resolve_robot(robot, visual_model,
                                                             collision_model)
@@ -315,7 +325,7 @@ def compute_scene(robot, q=None, *, v=None, animate: bool = False, n: int = 60,
     tw = res.frame_twist(fid, "world")
     angle, axis = res.frame_placement(fid).natural_invariants()
     ghost = pinocchio_placements(model)(Q)
-    scene = DualScene(
+    scene = DualGeometry(
         name=name, model=model, visual_model=vmodel, ghost_model=gmodel, animated=animated,
         fps=float(fps), ee_frame=fid, ee_name=str(model.frames[fid].name), times=times,
         q=np.asarray(Q, dtype=float), v=np.asarray(V, dtype=float), joint_placements=oMi,
@@ -337,7 +347,7 @@ def compute_scene(robot, q=None, *, v=None, animate: bool = False, n: int = 60,
 MAX_STEP_ANGLE = 0.02
 
 
-def auto_substeps(scene: DualScene, minimum: int = 8, maximum: int = 400) -> int:
+def auto_substeps(scene: DualGeometry, minimum: int = 8, maximum: int = 400) -> int:
     """RK4 steps per key-frame interval such that a step moves the end effector by at most
     :data:`MAX_STEP_ANGLE`: rate = max |ω| + max |ṗ| / size over the key frames (ṗ = v + ω × p
     the velocity of the end-effector origin, size = the largest distance of a joint from the
@@ -352,10 +362,10 @@ def auto_substeps(scene: DualScene, minimum: int = 8, maximum: int = 400) -> int
     return int(np.clip(need, minimum, maximum))
 
 
-def _integrate_cayley(scene: DualScene, dm, fid: int, traj: JointTrajectory, n: int,
+def _integrate_cayley(scene: DualGeometry, dm, fid: int, traj: JointTrajectory, n: int,
                       substeps: int, switch_margin: float) -> None:
     """Integrate the end-effector twist in Cayley-n coordinates over the trajectory."""
-    from ..kinematics import integrate
+    from ...kinematics import integrate
 
     K = traj.n_frames
     h = 1.0 / (traj.fps * substeps)
@@ -368,7 +378,7 @@ def _integrate_cayley(scene: DualScene, dm, fid: int, traj: JointTrajectory, n: 
     tw = res.frame_twist(fid, "world")
     real, dual = np.array(tw.real), np.array(tw.dual)
 
-    from ..algebra import DualVector
+    from ...algebra import DualVector
 
     def twist(t: float):
         j = int(round((t - t0) / (h / 2)))

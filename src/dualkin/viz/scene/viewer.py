@@ -4,19 +4,22 @@ Scene layout (all absolute meshcat paths)::
 
     /dualkin/robots/<name>/visuals/<geometry>   robot meshes (RobotVisual)
     /dualkin/overlays/<name>[/...]              overlays; toggled by their "visible" property
+    /dualkin/ground/lines                       the ground grid (draw_ground_grid)
     /Cameras/default/rotated/<object>           camera ("position" property, see set_camera)
 
 Backends: a meshcat server started and owned by the viewer (default), an existing server
-(``zmq_url=``), an in-process :class:`~dualkin.viz.recorder.SceneRecorder`
+(``zmq_url=``), an in-process :class:`~dualkin.viz.transport.recorder.SceneRecorder`
 (``offline=True``: static HTML and PNG with no server), or any object following
-:class:`~dualkin.viz.protocol.VisualizerLike` (``viewer=``, e.g. the test fake).
+:class:`~dualkin.viz.scene.protocol.VisualizerLike` (``viewer=``, e.g. the test fake).
 
 Camera (meshcat 0.3.2): the viewer's camera sits in ``/Cameras/default/rotated``, a frame
 rotated by +90° about x (three.js is y-up), and its orbit controls look at the world
 origin; Pinocchio's ``setCameraPosition``/``setCameraTarget`` call ``set_cam_pos`` /
 ``set_cam_target``, which meshcat 0.3.2 does not have (``AttributeError``).
 :meth:`Viewer.set_camera` sets the ``position`` property of the camera object with the
-world → y-up change (x, y, z) → (x, z, -y); the target stays the world origin.
+world → y-up change (x, y, z) → (x, z, -y). To look at another point c, the scene root
+``/dualkin`` is translated by −c (``set_camera(position, target=c)``); :meth:`Viewer.frame`
+chooses position and target so that given points fill the picture.
 """
 
 from __future__ import annotations
@@ -29,17 +32,25 @@ from pathlib import Path
 
 import numpy as np
 
+from ..transport.server import MeshcatServer, ServerError
 from . import overlays as _ov
 from .geometry import as_rgba, line_from_plucker, screw_from_twist
-from .server import MeshcatServer, ServerError
 
-__all__ = ["ExportError", "OVERLAY_ROOT", "ROBOT_ROOT", "Viewer"]
+__all__ = ["ExportError", "GROUND_PATH", "OVERLAY_ROOT", "ROBOT_ROOT", "SCENE_ROOT", "Viewer"]
 
+SCENE_ROOT = "/dualkin"
 OVERLAY_ROOT = "/dualkin/overlays"
+GROUND_PATH = "/dualkin/ground"
 ROBOT_ROOT = "/dualkin/robots"
 CAMERA_PATH = "/Cameras/default/rotated/<object>"
 
 _OVERLAY_NAME = re.compile(r"[A-Za-z0-9_.\-]+(/[A-Za-z0-9_.\-]+)*")
+
+
+def _translation(t) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = t
+    return T
 
 
 class ExportError(OSError):
@@ -94,14 +105,18 @@ class Viewer:
         self._overlays: dict[str, bool] = {}
         self._groups: dict[str, bool] = {}           # visibility set on a group prefix
         self.robots: dict[str, object] = {}
-        #: the :class:`~dualkin.viz.dualscene.DualScene` drawn by :func:`dualkin.viz.view`
-        self.scene = None
+        self._ground = False
+        #: the :class:`~dualkin.viz.scene.camera.Camera` last set (None: meshcat's default)
+        self.camera = None
+        #: the :class:`~dualkin.viz.app.dual_geometry.DualGeometry` drawn by
+        #: :func:`dualkin.viz.view`
+        self.dual_geometry = None
         if sum(x is not None for x in (viewer, zmq_url)) + bool(offline) > 1:
             raise ValueError("give at most one of viewer=, zmq_url=, offline=True")
         if viewer is not None:
             self._vis = viewer
         elif offline:
-            from .recorder import SceneRecorder
+            from ..transport.recorder import SceneRecorder
 
             self._vis = SceneRecorder()
         else:
@@ -179,22 +194,65 @@ class Viewer:
                f"{len(self._overlays)} overlays>"
 
     # -- scene settings -------------------------------------------------------------------
-    def set_camera(self, position, *, zoom: float | None = None) -> None:
-        """Put the camera at world ``position`` (z up), looking at the world origin.
+    def set_camera(self, position, *, target=None, zoom: float | None = None) -> None:
+        """Put the camera at world ``position`` (z up), looking at world ``target`` (default
+        the origin); mouse orbits then turn about ``target``.
 
-        (meshcat 0.3.2 has no camera-target command and its orbit controls look at the world
-        origin: translating the camera group does not move what it looks at — three.js'
-        ``lookAt`` takes world coordinates — checked in Chromium.)"""
-        p = np.asarray(position, dtype=float).reshape(3)
-        if not np.all(np.isfinite(p)) or np.linalg.norm(p) < 1e-9:
-            raise ValueError(f"camera position must be finite and away from the origin, got {p}")
+        meshcat 0.3.2 has no camera-target command and its orbit controls look at the world
+        origin (translating the camera group does not move what it looks at: three.js'
+        ``lookAt`` takes world coordinates — checked in Chromium). So a target c translates
+        the scene root ``/dualkin`` by −c and puts the camera at ``position − c``: every
+        robot, overlay and the ground grid move together, meshcat's own ``/Grid`` and
+        ``/Axes`` (at the world origin) do not, so a target other than the origin hides
+        ``/Axes`` (draw a triad at the identity to mark the world origin)."""
+        from .camera import Camera
+
+        p = np.asarray(position, dtype=float).reshape(-1)
+        c = np.zeros(3) if target is None else np.asarray(target, dtype=float).reshape(-1)
+        cam = Camera(p, c)                     # checks: 3 finite numbers each, distinct
+        rel = cam.position - cam.target
+        self.vis[SCENE_ROOT].set_transform(_translation(-cam.target))
+        if np.any(cam.target != 0):
+            # meshcat's axes mark the world origin, which the picture no longer shows there
+            self.show_axes(False)
         node = self.vis[CAMERA_PATH]
-        node.set_property("position", [float(p[0]), float(p[2]), float(-p[1])])
+        node.set_property("position", [float(rel[0]), float(rel[2]), float(-rel[1])])
         if zoom is not None:
             node.set_property("zoom", float(zoom))
+        self.camera = cam
+
+    def frame(self, points, *, aspect: float = 4 / 3, grid: bool = True, **kwargs):
+        """Aim the camera at ``points`` (..., 3) (e.g. :meth:`RobotVisual.bounding_points`
+        over a whole animation) with :func:`~dualkin.viz.scene.camera.frame_points`
+        (``aspect`` = width / height of the picture; ``kwargs``: its ``azimuth``,
+        ``elevation``, ``fill``) and, with ``grid``, lay a ground grid under them sized so
+        that its far edge stays in the picture (meshcat's own grid is hidden then).
+        Returns the :class:`~dualkin.viz.scene.camera.Camera`."""
+        from .camera import frame_points, grid_half_size
+
+        P = np.asarray(points, dtype=float).reshape(-1, 3)
+        cam = frame_points(P, aspect=aspect, **kwargs)
+        self.set_camera(cam.position, target=cam.target)
+        if grid:
+            foot = np.max(np.linalg.norm(P[:, :2] - cam.target[:2], axis=1))
+            half = grid_half_size(cam, cam.target, aspect, largest=max(3.0 * foot, 1.0))
+            self.draw_ground_grid(cam.target[:2], max(half, 1.2 * foot, 0.1))
+        return cam
+
+    def draw_ground_grid(self, center, half_size: float, spacing: float | None = None,
+                         color=0x9A9A9A) -> str:
+        """A ground grid (z = 0) at ``/dualkin/ground`` (:func:`~dualkin.viz.scene.overlays.
+        draw_grid`: 1-pixel lines in short segments, so it renders in headless Chromium too);
+        hides meshcat's ``/Grid``. :meth:`show_grid` toggles both."""
+        node = self.vis[GROUND_PATH]
+        node.delete()
+        _ov.draw_grid(node, center, half_size, spacing, color)
+        self._ground = True
+        self.vis["/Grid"].set_property("visible", False)
+        return GROUND_PATH
 
     def set_background(self, top=None, bottom=None, *, visible: bool | None = None) -> None:
-        """Background gradient colours (any colour :func:`~dualkin.viz.geometry.as_rgba`
+        """Background gradient colours (any colour :func:`~dualkin.viz.scene.geometry.as_rgba`
         accepts; ``bottom`` defaults to ``top``) and visibility (hidden = transparent)."""
         node = self.vis["/Background"]
         if top is not None:
@@ -205,7 +263,12 @@ class Viewer:
             node.set_property("visible", bool(visible))
 
     def show_grid(self, visible: bool = True) -> None:
-        self.vis["/Grid"].set_property("visible", bool(visible))
+        """Show or hide the ground grid: dualkin's (:meth:`draw_ground_grid`) if drawn,
+        else meshcat's ``/Grid``."""
+        if self._ground:
+            self.vis[GROUND_PATH].set_property("visible", bool(visible))
+        else:
+            self.vis["/Grid"].set_property("visible", bool(visible))
 
     def show_axes(self, visible: bool = True) -> None:
         self.vis["/Axes"].set_property("visible", bool(visible))
@@ -217,7 +280,7 @@ class Viewer:
         ``/dualkin/robots/<name>``; ``color``/``opacity`` give one material to every mesh
         (a translucent ghost: ``opacity=0.3``). Place it with
         ``robot.set_joint_placements(oMi)`` or ``joint_placements=`` here.
-        Returns a :class:`~dualkin.viz.robot.RobotVisual`."""
+        Returns a :class:`~dualkin.viz.scene.robot.RobotVisual`."""
         from .robot import RobotVisual
 
         if name in self.robots:
@@ -317,7 +380,7 @@ class Viewer:
 
     def draw_spatial_twist(self, name: str, omega, v, **kw) -> str:
         """A twist ω + εv (v = velocity of the point at the world origin: Pinocchio's WORLD
-        convention) drawn on its screw axis (see :func:`~dualkin.viz.geometry.screw_from_twist`)."""
+        convention) drawn on its screw axis (see :func:`~dualkin.viz.scene.geometry.screw_from_twist`)."""
         point, u, angular, linear = screw_from_twist(omega, v)
         return self.draw_twist(name, point, u, angular, linear, **kw)
 
@@ -483,8 +546,8 @@ class Viewer:
     def render_png(self, png_path, width: int = 800, height: int = 600,
                    timeout: float = 60.0, **kwargs) -> Path:
         """PNG of the current scene: static HTML rendered by headless Chromium
-        (:func:`dualkin.viz.render.render_png`)."""
-        from .render import render_png
+        (:func:`dualkin.viz.transport.png.render_png`)."""
+        from ..transport.png import render_png
 
         with tempfile.TemporaryDirectory(prefix="dualkin-html-") as tmp:
             html = self.export_html(Path(tmp) / "scene.html")
@@ -494,8 +557,8 @@ class Viewer:
                  timeout: float = 60.0, **kwargs) -> Path:
         """PNG of the live viewer page (``url``) in headless Chromium, once it has received
         the whole scene over its WebSocket."""
-        from .render import snapshot_url
-        from .scene_html import count_scene_commands
+        from ..transport.png import snapshot_url
+        from ..transport.static_html import count_scene_commands
 
         if not self.url:
             raise RuntimeError("no live viewer (offline scene): use render_png")

@@ -19,7 +19,7 @@ so the page needs no network. ``set_transform`` matrices are 16 floats, column-m
 :func:`read_scene_commands` decodes every command back; :func:`scene_transforms`,
 :func:`scene_properties`, :func:`scene_objects` and :func:`scene_animation` index them by
 node path. :func:`build_static_html` writes the same page from packed commands (used by
-the in-process :class:`dualkin.viz.recorder.SceneRecorder`).
+the in-process :class:`dualkin.viz.transport.recorder.SceneRecorder`).
 """
 
 from __future__ import annotations

@@ -332,7 +332,7 @@ class Browser:
         static file; for a URL, until no command arrived for ``stable_ms``)."""
         url = _target_url(target)
         if expected_commands is None and url.startswith("file://"):
-            from .scene_html import count_scene_commands
+            from .static_html import count_scene_commands
 
             expected_commands = count_scene_commands(
                 Path(url[len("file://"):]).read_text(encoding="utf-8"))
