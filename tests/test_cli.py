@@ -10,13 +10,18 @@ import types
 
 import numpy as np
 import pytest
-from tolerances import FK_PLACEMENT
+from tolerances import FK_PLACEMENT, FK_VELOCITY
 
 from dualkin import cli, commands
 
 
 def run(capsys, *argv):
-    code = cli.main(list(argv))
+    """(exit code, stdout, stderr) of ``dualkin *argv`` in this process; argparse's own
+    errors exit through ``SystemExit``, whose code is returned."""
+    try:
+        code = cli.main(list(argv))
+    except SystemExit as exc:
+        code = exc.code
     out, err = capsys.readouterr()
     return code, out, err
 
@@ -56,7 +61,7 @@ def test_fk_options(capsys):
     assert "'FL_FOOT'" in out and "k = 3:" in out and "Cayley-4 rates" in out
     assert max(differences(out).values()) <= FK_PLACEMENT
     diffs = [float(x) for x in re.findall(r"diff ([0-9.]+e[-+][0-9]+)", out)]
-    assert len(diffs) == 3 and max(diffs) <= 1e-11
+    assert len(diffs) == 3 and max(diffs) <= FK_VELOCITY
     code, out, err = run(capsys, "fk", "ur5", "--q", "0", "0.1", "0.2", "0.3", "0.4", "0.5")
     assert code == 0 and "command line" in out
     code, out, err = run(capsys, "fk", "ur5", "--q", "0,0.1,0.2,0.3,0.4,0.5", "--frame", "3")
@@ -74,24 +79,31 @@ def test_fk_non_unit_quaternion_warns(capsys):
 @pytest.mark.parametrize(
     "argv,message",
     [
-        (["fk", "pandaa"], "close matches: panda"),
-        (["fk", "panda", "--frame", "panda_hand_tpc"], "panda_hand_tcp"),
-        (["fk", "panda", "--q", "1", "2"], r"needs 9 numbers \(nq = 9 for robot 'panda'\), got 2"),
-        (["fk", "panda", "--q", "a", "b"], "takes 9 numbers"),
-        (["fk", "panda", "--q", "nan", "0", "0", "0", "0", "0", "0", "0", "0"], "must be finite"),
-        (["fk", "panda", "--v", "1"], r"nv = 9"),
-        (["fk", "panda", "--n", "0"], "--n must be"),
-        (["validate", "pandaa"], "close matches: panda"),
-        (["validate", "--all", "panda"], "not both"),
-        (["validate", "--samples", "0"], "--samples"),
-        (["validate", "--jacobian-samples", "0"], "--jacobian-samples"),
-        (["validate", "--chunk-size", "0"], "--chunk-size"),
+        (["fk", "pandaa"], "^argument robot: unknown robot name 'pandaa' .*close matches: panda"),
+        (["fk", "panda", "--frame", "panda_hand_tpc"],
+         "^argument --frame: robot 'panda' has no frame named 'panda_hand_tpc'; close matches:"
+         " panda_hand_tcp"),
+        (["fk", "panda", "--q", "1", "2"],
+         r"^argument --q: needs 9 numbers \(nq = 9 for robot 'panda'\), got 2$"),
+        (["fk", "panda", "--q", "a", "b"], "^argument --q: expected 9 numbers"),
+        (["fk", "panda", "--q", "nan", "0", "0", "0", "0", "0", "0", "0", "0"],
+         "^argument --q: must be finite"),
+        (["fk", "panda", "--v", "1"], r"^argument --v: needs 9 numbers \(nv = 9"),
+        (["fk", "panda", "--n", "0"], "^argument --n: expected a positive integer, got 0$"),
+        (["validate", "pandaa"], "^argument ROBOT: unknown robot name 'pandaa' .*panda"),
+        (["validate", "--all", "panda"], "^argument --all: not allowed with argument ROBOT"),
+        (["validate", "--samples", "0"], "^argument --samples: expected a positive integer"),
+        (["validate", "--jacobian-samples", "0"], "^argument --jacobian-samples: expected a"),
+        (["validate", "--chunk-size", "0"], "^argument --chunk-size: expected a positive"),
     ],
 )
 def test_bad_input_exit_code_2(capsys, argv, message):
     code, out, err = run(capsys, *argv)
     assert code == 2
-    assert re.search(message, err), err
+    prefix = f"dualkin {argv[0]}: error: "
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(prefix), err  # one line, no usage block
+    assert re.search(message, lines[0][len(prefix):]), err
 
 
 def test_validate_rows_and_json(capsys, tmp_path):
@@ -143,9 +155,8 @@ def test_validate_backend_option(capsys):
     assert "dual side: numpy reference" in out and "Jacobians not checked" in out
     code, out, err = run(capsys, "validate", "ur5", "--samples", "20", "--backend", "numba")
     assert code == 0 and "dual side: numba kernel" in out
-    with pytest.raises(SystemExit):
-        cli.main(["validate", "--backend", "cuda"])
-    assert "invalid choice: 'cuda'" in capsys.readouterr().err
+    code, out, err = run(capsys, "validate", "--backend", "cuda")
+    assert code == 2 and "argument --backend: invalid choice: 'cuda'" in err
 
 
 def test_no_command_prints_help(capsys):

@@ -4,7 +4,11 @@ Subcommands live in :mod:`dualkin.commands`, one module each (``fk``, ``validate
 they are found automatically, see that package's docstring for how to add one.
 
 Exit codes: 0 success, 1 a check failed (e.g. ``validate`` found an error above
-tolerance), 2 bad usage or input (unknown robot, frame, malformed ``--q``).
+tolerance), 2 bad usage or input (unknown robot, frame, malformed ``--q``, a count out of
+range, an output file that cannot be written), 130 interrupted (Ctrl-C, SIGINT).
+A usage error is one line on stderr, ``dualkin <cmd>: error: argument <arg>: …``, and no
+traceback; it is detected before any work starts whenever it can be (output paths and
+counts when the command line is parsed, robot names before a robot is loaded).
 """
 
 from __future__ import annotations
@@ -18,14 +22,33 @@ __all__ = ["main", "build_parser", "UsageError"]
 
 
 class UsageError(Exception):
-    """Bad input on the command line: printed as ``dualkin <cmd>: error: …``, exit code 2."""
+    """Bad input on the command line: printed as ``dualkin <cmd>: error: …``, exit code 2.
+
+    With ``argument`` (``"--q"``, ``"robot"``, …) the message reads
+    ``argument <argument>: <message>``, as argparse's own errors do.
+    """
+
+    def __init__(self, message: str, argument: str | None = None):
+        super().__init__(f"argument {argument}: {message}" if argument else message)
+        self.argument = argument
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose errors are one line (no usage block): ``prog: error: …``."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {_one_line(message)}\n")
+
+
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every discovered subcommand."""
     from .commands import discover
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="dualkin",
         description=(
             "Robot kinematics in the dual algebra (unit dual quaternions, orthogonal dual"
@@ -47,20 +70,30 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """Run the ``dualkin`` command with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if getattr(args, "_run", None) is None:
-        parser.print_help()
-        return 2
+    """Run the ``dualkin`` command with ``argv`` (default ``sys.argv[1:]``); returns the exit code.
+
+    Ctrl-C (``KeyboardInterrupt``) anywhere, in any subcommand, gives one line on stderr
+    and exit code 130, without a traceback.
+    """
+    prog = "dualkin"
     try:
-        return int(args._run(args) or 0)
-    except UsageError as exc:
-        args._parser.print_usage(sys.stderr)
-        print(f"dualkin {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:  # pragma: no cover - interactive
-        print("interrupted", file=sys.stderr)
+        parser = build_parser()
+        args, extra = parser.parse_known_args(argv)
+        if getattr(args, "_run", None) is None:
+            if extra:
+                parser.error(f"unrecognized arguments: {' '.join(extra)}")
+            parser.print_help()
+            return 2
+        prog = args._parser.prog
+        if extra:  # said by the subcommand's parser: "dualkin fk: error: unrecognized …"
+            args._parser.error(f"unrecognized arguments: {' '.join(extra)}")
+        try:
+            return int(args._run(args) or 0)
+        except UsageError as exc:
+            print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
+            return 2
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr, flush=True)
         return 130
 
 

@@ -39,25 +39,30 @@ TABLES = ("fk", "latency", "jacobians", "cayley")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from . import integer, output_file
+
     p.add_argument("robots", nargs="*", metavar="ROBOT",
                    help="robots of the FK table (default: panda talos_full tiago_dual); the"
                         " first also for latency and Cayley")
-    p.add_argument("--sizes", nargs="+", type=int, metavar="N", default=[10_000],
+    p.add_argument("--sizes", nargs="+", type=integer(1), metavar="N", default=[10_000],
                    help="batch sizes of the FK table (default 10000); the largest is the N"
                         " of the Jacobian and Cayley tables")
-    p.add_argument("--rounds", type=int, default=5, help="alternated rounds (default 5)")
-    p.add_argument("--threads", type=int, default=None, help="threads (default: all CPUs)")
+    p.add_argument("--rounds", type=integer(1), default=5,
+                   help="alternated rounds, >= 1 (default 5)")
+    p.add_argument("--threads", type=integer(1), default=None,
+                   help="threads, >= 1 (default: all CPUs)")
     p.add_argument("--jacobian-robots", nargs="+", metavar="ROBOT",
                    default=["panda", "talos_full"], help="default: panda talos_full")
     p.add_argument("--skip", nargs="+", choices=TABLES, default=[], help="tables to leave out")
     p.add_argument("--compile", action="store_true",
                    help="compile time: first FK call (panda, 10^4, q and v) on an empty cache")
     p.add_argument("--tangent", action="store_true", help="tangent operators vs numpy reference")
-    p.add_argument("--tangent-poses", type=int, default=1_000_000, metavar="N",
+    p.add_argument("--tangent-poses", type=integer(1), default=1_000_000, metavar="N",
                    help="poses of --tangent (10^6)")
     p.add_argument("--agreement", action="store_true",
                    help="numba vs numpy backend on every model of 'validate --all'")
-    p.add_argument("--json", metavar="FILE", help="also write every table as JSON")
+    p.add_argument("--json", metavar="FILE", type=output_file("JSON"),
+                   help="also write every table as JSON")
 
 
 def _table(headers, rows, left: int = 1) -> None:
@@ -96,30 +101,24 @@ def run(args) -> int:
     import platform
     import time
 
-    from ..cli import UsageError
-
-    if any(n < 1 for n in args.sizes):
-        raise UsageError("--sizes must be positive integers")
-    if args.rounds < 1:
-        raise UsageError(f"--rounds must be ≥ 1, got {args.rounds}")
-    if args.threads is not None and args.threads < 1:
-        raise UsageError(f"--threads must be ≥ 1, got {args.threads}")
-    if args.tangent and args.tangent_poses < 1:
-        raise UsageError(f"--tangent-poses must be ≥ 1, got {args.tangent_poses}")
     from .. import _compiled
+    from ..cli import UsageError
+    from . import check_robot_name, load_robot
 
     if not _compiled.numba_available():
         raise UsageError("dualkin bench needs numba: pip install numba")
     from .. import _threads
     from ..bridge import bench
     from ..bridge.warmup import warm_up
-    from ..robots import available
 
     robots = args.robots or list(bench.BENCH_ROBOTS)
-    known = set(available())
-    for r in robots + args.jacobian_robots:
-        if r not in known:
-            raise UsageError(f"unknown robot '{r}' (see dualkin.robots.available())")
+    for r in robots:
+        check_robot_name(r, "ROBOT")
+    for r in args.jacobian_robots:
+        check_robot_name(r, "--jacobian-robots")
+    for names, argument in ((robots, "ROBOT"), (args.jacobian_robots, "--jacobian-robots")):
+        for r in names:  # loadable here (cassie needs SDFormat), before any timing starts
+            load_robot(r, argument, geometry=False)
     _threads.set_threads(args.threads)
     n_big, first = max(args.sizes), robots[0]
     report = {"started": time.strftime("%Y-%m-%d %H:%M:%S"), "rounds": args.rounds,

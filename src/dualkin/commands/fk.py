@@ -22,6 +22,8 @@ examples:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from . import integer
+
     p.add_argument(
         "robot", nargs="?", default="panda", help="robot name or URDF/MJCF path (default: panda)"
     )
@@ -35,17 +37,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--v", nargs="+", metavar="V", help="velocity: nv numbers or 'random' (optional)"
     )
-    p.add_argument("--frame", help="frame name or index (default: the robot's end effector)")
-    p.add_argument("--n", type=int, default=3, help="order of the Cayley coordinates (default 3)")
-    p.add_argument("--seed", type=int, default=0, help="seed for --q/--v random (default 0)")
+    p.add_argument("--frame", help="frame name or index 0 … nframes-1 (negative indices are"
+                   " rejected; default: the robot's end effector)")
+    p.add_argument("--n", type=integer(1), default=3,
+                   help="order of the Cayley coordinates, >= 1 (default 3)")
+    p.add_argument("--seed", type=integer(0), default=0,
+                   help="seed for --q/--v random, >= 0 (default 0)")
     p.add_argument("--mimic", action="store_true", help="build URDF <mimic> tags as mimic joints")
-    p.add_argument("--precision", type=int, default=6, help="digits printed (default 6)")
+    p.add_argument("--precision", type=integer(0), default=6,
+                   help="digits printed, >= 0 (default 6)")
 
 
 def _vector(values, size: int, what: str, size_name: str, robot: str, random, neutral=None):
-    import numpy as np
-
-    from ..cli import UsageError
+    from . import numbers
 
     if values is None:
         return None
@@ -53,22 +57,8 @@ def _vector(values, size: int, what: str, size_name: str, robot: str, random, ne
         return random()
     if len(values) == 1 and values[0] == "neutral" and neutral is not None:
         return neutral()
-    items = []
-    for v in values:
-        items += [s for s in v.replace(",", " ").split() if s]
-    try:
-        arr = np.array([float(s) for s in items])
-    except ValueError:
-        raise UsageError(
-            f"--{what} takes {size} numbers ({size_name} = {size} for robot '{robot}'),"
-            f" 'random'{' or neutral' if neutral else ''}; got {' '.join(values)!r}"
-        ) from None
-    if arr.size != size:
-        raise UsageError(
-            f"--{what} needs {size} numbers ({size_name} = {size} for robot '{robot}'),"
-            f" got {arr.size}"
-        )
-    return arr
+    keywords = ("random", "neutral") if neutral is not None else ("random",)
+    return numbers(values, size, f"--{what}", size_name, robot, keywords)
 
 
 def run(args) -> int:
@@ -85,23 +75,16 @@ def run(args) -> int:
     )
     from ..cayley import cayley_inverse, cayley_margin
     from ..cli import UsageError
-    from ..robots import load, random_configurations, random_velocities
+    from ..robots import random_configurations, random_velocities
+    from . import frame_index, load_robot
 
-    if args.n < 1:
-        raise UsageError(f"--n must be an integer ≥ 1, got {args.n}")
-    try:
-        robot = load(args.robot, mimic=args.mimic, geometry=False)
-    except (ValueError, FileNotFoundError, RuntimeError) as exc:
-        raise UsageError(str(exc)) from None
+    robot = load_robot(args.robot, mimic=args.mimic, geometry=False)
     model = robot.model
     dm = DualModel(model, robot.name)
-    frame = args.frame if args.frame is not None else robot.end_effector
-    if isinstance(frame, str) and frame.isdigit():
-        frame = int(frame)
-    try:
-        fid = dm.frame_id(frame)
-    except (KeyError, IndexError) as exc:
-        raise UsageError(str(exc).strip("\"'")) from None
+    if args.frame is None:
+        fid = dm.frame_id(robot.end_effector)
+    else:
+        fid = frame_index(args.frame, dm.frame_names, dm.name)
 
     qsource = "command line"
     q = _vector(
@@ -123,10 +106,10 @@ def run(args) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            qn = dm.check_configuration(q)
-            res = dm.forward_kinematics(qn, v)
+            qn = dm.check_configuration(q)  # a zero quaternion block, say
         except (ValueError, TypeError) as exc:
-            raise UsageError(str(exc)) from None
+            raise UsageError(str(exc), "--q") from None
+        res = dm.forward_kinematics(qn, v)
     prec = args.precision
 
     def num(x):

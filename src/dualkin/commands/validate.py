@@ -37,6 +37,8 @@ examples:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from . import integer, output_file
+
     p.add_argument(
         "robots",
         nargs="*",
@@ -49,17 +51,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="every example robot, their mimic variants, the robots/ files and all_joints",
     )
     p.add_argument(
-        "--samples", type=int, default=100,
-        help="random configurations per robot (100); any number, in bounded memory",
+        "--samples", type=integer(1), default=100,
+        help="random configurations per robot, >= 1 (100); any number, in bounded memory",
     )
-    p.add_argument("--seed", type=int, default=0, help="random seed (0)")
-    p.add_argument("--json", metavar="FILE", help="also write the reports as JSON")
+    p.add_argument("--seed", type=integer(0), default=0, help="random seed, >= 0 (0)")
+    p.add_argument("--json", metavar="FILE", type=output_file("JSON"),
+                   help="also write the reports as JSON")
     p.add_argument("--no-jacobians", action="store_true", help="skip the Jacobian checks")
     p.add_argument(
         "--inside-limits", action="store_true", help="draw every configuration inside the limits"
     )
     p.add_argument(
-        "--jacobian-samples", type=int, default=1000, metavar="J",
+        "--jacobian-samples", type=integer(1), default=1000, metavar="J",
         help="check the Jacobians on at most J of the samples (1000; half inside, half outside)",
     )
     p.add_argument(
@@ -68,7 +71,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         " when numba is installed; the default)",
     )
     p.add_argument(
-        "--chunk-size", type=int, default=None, metavar="N",
+        "--chunk-size", type=integer(1), default=None, metavar="N",
         help="configurations per chunk (default: from a 128 MB budget and the robot's size)",
     )
     p.add_argument(
@@ -83,19 +86,14 @@ def run(args) -> int:
     from ..bridge import validate as V
     from ..cli import UsageError
 
-    if args.samples < 1:
-        raise UsageError(f"--samples must be ≥ 1, got {args.samples}")
-    if args.jacobian_samples < 1:
-        raise UsageError(f"--jacobian-samples must be ≥ 1, got {args.jacobian_samples}")
-    if args.chunk_size is not None and args.chunk_size < 1:
-        raise UsageError(f"--chunk-size must be ≥ 1, got {args.chunk_size}")
     try:
         backend = V.resolve_backend(args.backend)
     except ImportError as exc:
-        raise UsageError(str(exc)) from None
+        raise UsageError(str(exc), "--backend") from None
     show = sys.stderr.isatty() if args.progress is None else args.progress
     if args.all and args.robots:
-        raise UsageError("give robot names or --all, not both")
+        raise UsageError("not allowed with argument ROBOT: give robot names or --all, not both",
+                         "--all")
     if args.all:
         targets = V.validation_targets()
     else:
@@ -131,7 +129,7 @@ def run(args) -> int:
             bar=show,
         )
     except ValueError as exc:  # unknown robot name (lists close matches)
-        raise UsageError(str(exc)) from None
+        raise UsageError(str(exc), "ROBOT") from None
     print(V.summary(reports))
     note = V.method_note(reports)
     if note:
@@ -143,19 +141,9 @@ def run(args) -> int:
 
 
 def _check_names(targets) -> None:
-    """Fail fast (UsageError listing close matches) on an unknown robot name."""
-    import os
+    """Fail fast (UsageError listing close matches) on an unknown robot name, before any
+    robot is loaded."""
+    from . import check_robot_name
 
-    from ..cli import UsageError
-    from ..robots import available, load
-
-    known = set(available())
     for name, _mimic in targets:
-        if name in known or os.path.exists(name):
-            continue
-        try:
-            load(name, geometry=False)
-        except (ValueError, FileNotFoundError) as exc:
-            raise UsageError(str(exc)) from None
-        except Exception:  # noqa: BLE001 - reported per robot later
-            pass
+        check_robot_name(name, "ROBOT")
