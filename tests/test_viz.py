@@ -601,6 +601,11 @@ def test_scene_placements_and_twists_equal_pinocchio(which, static_scene, animat
     assert np.abs(sc.ghost_placements - oMi).max() < VIZ_EXACT
     assert np.abs(sc.ee_velocity - vel[:, :3]).max() < VIZ_EXACT * 10
     assert np.abs(sc.ee_omega - vel[:, 3:]).max() < VIZ_EXACT * 10
+    data = sc.model.createData()
+    for k, (q, v) in enumerate(zip(sc.q, sc.v)):
+        pin.forwardKinematics(sc.model, data, q, v)
+        aligned = pin.getFrameVelocity(sc.model, data, sc.ee_frame, pin.LOCAL_WORLD_ALIGNED)
+        assert np.abs(sc.ee_origin_velocity[k] - aligned.linear).max() < VIZ_EXACT * 10
     assert sc.errors["dual_fk_vs_pinocchio"] < VIZ_EXACT
 
 

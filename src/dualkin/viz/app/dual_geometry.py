@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...algebra import DualVector
 from ..scene.geometry import screw_from_twist
 from .trajectory import JointTrajectory, SmoothSweep, as_trajectory
 
@@ -95,6 +96,7 @@ class DualGeometry:
     ee_placements: np.ndarray         # (K, 4, 4) dual FK
     ee_omega: np.ndarray              # (K, 3) spatial twist, angular
     ee_velocity: np.ndarray           # (K, 3) spatial twist, linear (point at the origin)
+    ee_origin_velocity: np.ndarray    # (K, 3) velocity of the frame's origin (LOCAL_WORLD_ALIGNED)
     ee_angle: np.ndarray              # (K,) dual angle, real part α
     ee_distance: np.ndarray           # (K,) dual angle, dual part d
     ee_axis: np.ndarray               # (K, 3) Mozzi–Chasles axis direction u
@@ -125,7 +127,7 @@ class DualGeometry:
             if abs(d) < 1e-12:
                 return None
             return np.zeros(3), u * np.sign(d), float("inf")
-        return np.cross(u, u0), u, d / alpha
+        return DualVector(u, u0).foot_point(), u, d / alpha
 
     def twist_screw(self, k: int = 0):
         """``(point, direction, angular, linear)`` of the end effector's instantaneous screw at
@@ -330,6 +332,7 @@ def compute_dual_geometry(robot, q=None, *, v=None, animate: bool = False, n: in
         fps=float(fps), ee_frame=fid, ee_name=str(model.frames[fid].name), times=times,
         q=np.asarray(Q, dtype=float), v=np.asarray(V, dtype=float), joint_placements=oMi,
         ee_placements=oMee, ee_omega=np.array(tw.real), ee_velocity=np.array(tw.dual),
+        ee_origin_velocity=np.array(res.frame_twist(fid, "local_world_aligned").dual),
         ee_angle=np.array(angle.real), ee_distance=np.array(angle.dual),
         ee_axis=np.array(axis.real), ee_moment=np.array(axis.dual),
         joint_axes=_joint_axes(model, res, oMi[0]), ghost_placements=ghost,
@@ -349,11 +352,10 @@ MAX_STEP_ANGLE = 0.02
 
 def auto_substeps(scene: DualGeometry, minimum: int = 8, maximum: int = 400) -> int:
     """RK4 steps per key-frame interval such that a step moves the end effector by at most
-    :data:`MAX_STEP_ANGLE`: rate = max |ω| + max |ṗ| / size over the key frames (ṗ = v + ω × p
-    the velocity of the end-effector origin, size = the largest distance of a joint from the
+    :data:`MAX_STEP_ANGLE`: rate = max |ω| + max |ṗ| / size over the key frames (ṗ the
+    velocity of the end-effector origin, size = the largest distance of a joint from the
     base, at least 0.1 m)."""
-    p = scene.ee_placements[:, :3, 3]
-    pdot = scene.ee_velocity + np.cross(scene.ee_omega, p)
+    pdot = scene.ee_origin_velocity
     base = scene.joint_placements[0, :, :3, 3]
     size = max(0.1, float(np.max(np.linalg.norm(base - base[0], axis=1))))
     rate = (float(np.max(np.linalg.norm(scene.ee_omega, axis=1)))
@@ -377,8 +379,6 @@ def _integrate_cayley(scene: DualGeometry, dm, fid: int, traj: JointTrajectory, 
     res = dm.forward_kinematics(traj.q(grid), traj.v(grid))
     tw = res.frame_twist(fid, "world")
     real, dual = np.array(tw.real), np.array(tw.dual)
-
-    from ...algebra import DualVector
 
     def twist(t: float):
         j = int(round((t - t0) / (h / 2)))
