@@ -29,6 +29,8 @@ def test_every_example_is_tested():
     scripts = {p.name for p in EXAMPLES.glob("*.py")}
     assert scripts == {"fk_crosscheck.py", "twist_propagation.py", "cayley_integration.py",
                        "meshcat_scene.py"}
+    # the notebook is executed by tests/test_notebook.py
+    assert {p.name for p in EXAMPLES.glob("*.ipynb")} == {"notebook.ipynb"}
 
 
 @pytest.mark.parametrize("script, args, pattern", [
