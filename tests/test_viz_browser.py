@@ -26,12 +26,20 @@ from tolerances import (
     VIZ_ROBOT_FRACTION,
     VIZ_SAME_SCENE_FRACTION,
 )
-from viz_helpers import descendants, differing, hue_counts, hue_mask, hue_of, stack_leftovers
+from viz_helpers import (
+    descendants,
+    differing,
+    hue_counts,
+    hue_mask,
+    hue_of,
+    import_or_skip,
+    stack_leftovers,
+)
 
-pytest.importorskip("meshcat")
-pytest.importorskip("playwright")
-pin = pytest.importorskip("pinocchio")
-pytest.importorskip("example_robot_data")
+import_or_skip("meshcat")
+import_or_skip("playwright")
+pin = import_or_skip("pinocchio")
+import_or_skip("example_robot_data")
 
 from dualkin import viz  # noqa: E402
 from dualkin.robots import load  # noqa: E402

@@ -22,10 +22,11 @@ from tolerances import (
     VIZ_FRAME_SPAN,
     VIZ_PIXEL_DELTA,
 )
+from viz_helpers import import_or_skip
 
-pytest.importorskip("meshcat")
-pytest.importorskip("playwright")
-pytest.importorskip("pinocchio")
+import_or_skip("meshcat")
+import_or_skip("playwright")
+import_or_skip("pinocchio")
 
 from dualkin import viz  # noqa: E402
 from dualkin.viz.scene.viewer import GROUND_PATH, OVERLAY_ROOT, ROBOT_ROOT  # noqa: E402

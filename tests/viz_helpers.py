@@ -193,3 +193,16 @@ def joint_screw_axes(model, joint_placements) -> list[tuple[int, np.ndarray, np.
         elif np.linalg.norm(v) > 1e-12:
             out.append((i, p, v / np.linalg.norm(v), float("inf")))
     return out
+
+
+def import_or_skip(name: str, variable: str = "DUALKIN_REQUIRE_BROWSER"):
+    """``pytest.importorskip(name)``, except with ``variable`` = 1 (set by .ci/run): then a
+    missing module is a collection error. (A module-level skip happens before conftest's
+    report hook can turn skipped browser tests into failures.)"""
+    import importlib
+
+    import pytest
+
+    if os.environ.get(variable) == "1":
+        return importlib.import_module(name)
+    return pytest.importorskip(name)
