@@ -9,6 +9,8 @@ of real parts (transference), quaternion products for composition, and Pinocchio
 
 from __future__ import annotations
 
+import warnings
+
 import mpmath as mp
 import numpy as np
 import pytest
@@ -274,7 +276,19 @@ def test_inverse_near_singular_angles_matches_truth(n):
         rows.append(np.concatenate([[np.cos(alpha / 2)], np.sin(alpha / 2) * u]))
     q = DualQuaternion.from_rotation_translation(np.array(rows), np.array([0.4, -1.2, 0.7]))
     for k in range(n):
-        v = dc.cayley_inverse(q, n, k)
+        with warnings.catch_warnings(record=True) as rec:
+            warnings.simplefilter("always")
+            v = dc.cayley_inverse(q, n, k)
+        # exact coordinates, but an ill-conditioned chart (docs/maths.md §3.10): the shadows
+        # that stay finite at α → 0 say so for the two small-angle rows, the singular shadow
+        # of odd n (with this pitch) for the two near-π rows
+        flagged = ([2, 3] if k != 0 and 2 * k != n else []) + ([0, 1] if 2 * k + 1 == n > 1 else [])
+        if flagged:
+            (w,) = [w.message for w in rec]
+            assert isinstance(w, dc.IllConditionedBranchWarning) and w.index[0] in flagged
+            assert f"at {len(flagged)} of 4 poses" in str(w)
+        else:
+            assert not rec
         kappa = np.maximum(1.0, 1.0 / dc.cayley_margin(v, n))
         for i in range(len(rows)):
             ref = mp_branch_truth(q[i], n, k)

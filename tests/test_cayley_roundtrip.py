@@ -12,6 +12,8 @@ Measures (stated in docs and in benchmarks/cayley_roundtrip.py, which prints the
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from tolerances import CAYLEY_COORDINATE, CAYLEY_POSE
@@ -117,13 +119,27 @@ def test_every_branch_round_trips(poses, edge_poses, n):
         if not np.all(ok):
             with pytest.raises(dc.SingularBranchError, match="works|n ≥ 2"):
                 dc.cayley_inverse(q[~ok][:3], n, k)
-        v = dc.cayley_inverse(q[ok], n, k)
+        with warnings.catch_warnings(record=True) as rec:
+            warnings.simplefilter("always")
+            v = dc.cayley_inverse(q[ok], n, k)
         kap = kappa(v, n)
         q2 = dc.cayley(v, n)
         assert np.all(q2.is_unit(1e-12))
         assert np.max(pose_errors(q2, q[ok]) / kap) < CAYLEY_POSE
+        # the forward error is what the condition number of the coordinates says it is, and
+        # the branches where that is large say so: only next to the chart's singular set
+        # (shadows at α → 0, the singular shadow of odd n at α → π; issue 18)
+        cond, _ = dc.cayley_condition(v, n)
+        assert np.max(pose_errors(q2, q[ok]) / cond) < CAYLEY_POSE
+        flagged = (cond > dc.SHADOW_CONDITION_LIMIT) & (k != 0)
+        assert np.all(dc.cayley_margin(v, n)[flagged] < 1e-2)
+        assert [w.category for w in rec] == ([dc.IllConditionedBranchWarning] if flagged.any() else [])
+        if flagged.any():
+            assert f"at {np.count_nonzero(flagged)} of {len(v.real)} poses" in str(rec[0].message)
         inner = ~boundary[ok]
-        back = dc.cayley_inverse(q2[inner], n, k)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", dc.IllConditionedBranchWarning)
+            back = dc.cayley_inverse(q2[inner], n, k)
         assert np.max(rel_errors(back, v[inner]) / kap[inner]) < CAYLEY_COORDINATE
         random = np.nonzero(ok)[0][inner] < N_ALL_BRANCHES
         assert np.max(rel_errors(back[random], v[inner][random])) < CAYLEY_COORDINATE

@@ -94,7 +94,10 @@ def test_batch_shapes_small_batches_and_errors(monkeypatch):
     assert _rel(v, cayley_inverse(shaped, 3, 0)) <= CAYLEY_FAST_REFERENCE
     small = cayley_inverse_fast(q[:5], 3)  # below MIN_BATCH: the reference itself
     assert _rel(small, cayley_inverse(q[:5], 3, 0)) == 0.0
-    assert _rel(cayley_inverse_fast(q, 3, branch=1), cayley_inverse(q, 3, 1)) == 0.0  # delegated
+    from dualkin.cayley import IllConditionedBranchWarning
+
+    with pytest.warns(IllConditionedBranchWarning):  # near-identity poses with offsets
+        assert _rel(cayley_inverse_fast(q, 3, branch=1), cayley_inverse(q, 3, 1)) == 0.0  # delegated
     bad = DualQuaternion._new(q.real * 1.01, q.dual)
     with pytest.raises(ValueError, match="unit"):
         cayley_inverse_fast(bad, 3)
@@ -168,3 +171,82 @@ def test_unit_check_inside_the_kernel_names_the_first_pose_off(poses):
     d[12345] += 1e-6 * r[12345]  # <r, s> ≠ 0 in another
     with pytest.raises(ValueError, match=r"first at batch index \(12345,\)"):
         cayley_inverse_fast(DualQuaternion._new(r, d), 3)
+
+
+# --- conditioning of shadow branches (issue 18): the compiled paths warn as the reference -------
+def _lateral(rng, alpha, distance, count):
+    """Rotation ``alpha`` about random axes with a translation of length ``distance`` across
+    the axis: the shadows of Cayley-n are ill-conditioned there (docs/maths.md §3.10)."""
+    u = rng.normal(size=(count, 3))
+    u /= np.linalg.norm(u, axis=-1, keepdims=True)
+    p = np.cross(u, rng.normal(size=(count, 3)))
+    p *= distance / np.linalg.norm(p, axis=-1, keepdims=True)
+    r = np.concatenate([np.full((count, 1), np.cos(alpha / 2)), np.sin(alpha / 2) * u], -1)
+    return DualQuaternion.from_rotation_translation(r, p)
+
+
+def _hard_and_lateral(poses):
+    """The module's first poses (pure translations, α → 0 and π, negative scalar parts) with
+    the most ill-conditioned ones (α = 1e-12, 1 m across the axis) at 300 … 399."""
+    rng = np.random.default_rng(18)
+    r, d = poses.real[:2 * MIN_BATCH].copy(), poses.dual[:2 * MIN_BATCH].copy()
+    lat = _lateral(rng, 1e-12, 1.0, 100)
+    r[300:400], d[300:400] = lat.real, lat.dual
+    return DualQuaternion._new(r, d)
+
+
+@pytest.mark.parametrize("n", [3, 5])
+def test_fast_inverse_warns_like_the_reference_on_shadows_and_never_on_auto(poses, n):
+    import warnings
+
+    from dualkin.cayley import IllConditionedBranchWarning
+
+    q = _hard_and_lateral(poses)
+    with pytest.warns(IllConditionedBranchWarning) as fast_rec:
+        fast = cayley_inverse_fast(q, n, 1)
+    with pytest.warns(IllConditionedBranchWarning) as ref_rec:
+        ref = cayley_inverse(q, n, 1)
+    (wf,), (wr,) = fast_rec, ref_rec
+    assert str(wf.message) == str(wr.message) and wf.filename == __file__
+    assert 300 <= wf.message.index[0] < 400 and wf.message.condition > 1e11
+    assert "condition number" in str(wf.message)
+    assert _rel(fast, ref) == 0.0
+    with warnings.catch_warnings():  # the compiled principal kernel: nothing to report
+        warnings.simplefilter("error")
+        v = cayley_inverse_fast(q, n, "auto")
+        back = cayley_fast(v, n)
+    sign = np.sign(np.sum(back.real * q.real, axis=-1))[:, None]
+    assert np.max(np.abs(back.dual - sign * q.dual)) <= 10 * EXACT * np.abs(q.dual).max()
+
+
+def test_result_placements_warn_on_shadows_and_convert_auto_in_place_silently():
+    """``Placements.cayley`` of a robot result: the compiled in-place kernel for "auto", the
+    reference (with its warning, attributed to the caller) for a shadow."""
+    import warnings
+
+    pin = pytest.importorskip("pinocchio")
+    from dualkin.bridge import DualModel
+    from dualkin.cayley import IllConditionedBranchWarning
+
+    model = pin.Model()
+    model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
+    dm = DualModel(model)
+    rng = np.random.default_rng(3)
+    q = _lateral(rng, 0.8, 1.0, 2 * MIN_BATCH)  # well conditioned ...
+    lat = _lateral(rng, 1e-12, 1e3, 3)  # ... but for three poses
+    real, dual = q.real.copy(), q.dual.copy()
+    real[[7, 300, 400]], dual[[7, 300, 400]] = lat.real, lat.dual
+    q = DualQuaternion._new(real, dual)
+    Q = np.concatenate([q.translation(), q.real[:, 1:], q.real[:, :1]], -1)  # XYZQUAT
+    res = dm.forward_kinematics(Q, backend="numba")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        auto = res.placements.cayley(3, "auto")
+    assert _rel(auto, cayley_inverse(res.placements, 3, 0)) <= CAYLEY_FAST_REFERENCE
+    with pytest.warns(IllConditionedBranchWarning, match=r"at 3 of \d+ poses") as rec:
+        shadow = res.placements.cayley(3, 2)
+    assert rec[0].filename == __file__ and rec[0].message.index[0] in (7, 300, 400)
+    assert rec[0].message.index[1] == 1  # joint 1, the free flyer
+    back = cayley(shadow[:, 1], 3)
+    miss = np.abs(back.translation() - res.placements[:, 1].translation()).max(-1)
+    assert np.all(miss[[7, 300, 400]] > rec[0].message.position_error / 10)

@@ -107,3 +107,11 @@ VIZ_FRAME_SPAN = 0.45
 VIZ_FRAME_GRID_BELOW = 0.40
 #: a row "shows grid" when at least this many of its pixels differ with the grid hidden
 VIZ_FRAME_GRID_ROW_PIXELS = 3
+
+# --- conditioning of shadow branches (tests/test_cayley_conditioning.py, issue 18) ----------
+#: cayley_condition's estimated round-trip error against the observed one (max over 48 poses
+#: per distance): within this factor either way (measured ratios 0.3 … 3.1)
+CONDITION_ESTIMATE_FACTOR = 10.0
+#: the warned κ and error, and cayley_condition's, against the closed form n|sin 2β|·axis
+#: distance (the float64 coordinates pin ‖p‖ itself only to ε κ ≲ 1e-3)
+CONDITION_FORMULA = 1e-2

@@ -33,12 +33,15 @@ from .family import (
 )
 from .protocol import Parameterization
 from .transforms import (
+    SHADOW_CONDITION_LIMIT,
+    IllConditionedBranchWarning,
     SingularBranchError,
     branch_of,
     cayley,
     cayley_best_branch,
     cayley_branch_margins,
     cayley_branches,
+    cayley_condition,
     cayley_half,
     cayley_inverse,
     cayley_margin,
@@ -60,6 +63,9 @@ __all__ = [
     "Euler",
     "standard_parameterizations",
     "SingularBranchError",
+    "IllConditionedBranchWarning",
+    "SHADOW_CONDITION_LIMIT",
+    "cayley_condition",
     "cayley",
     "cayley_tensor",
     "cayley_half",

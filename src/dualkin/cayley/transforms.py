@@ -33,9 +33,23 @@ rotation angle nπ) and φ = mπ/n, m ≥ 1 (rotation angle 2mπ, where q_n(Y) =
 singular). The second kind is what the shadow branches k ≥ 1 meet at α = 0: as a pose tends
 to a pure translation with a lateral offset, the dual part of every shadow grows like 1/α,
 and at α = 0 exactly the shadows are continuous families (docs/errata.md (statements that need a qualification), :func:`cayley_inverse`).
+
+**Conditioning** (docs/maths.md §3.10). Near that singular set the shadow coordinates are
+ill-conditioned even though they are computed to an ulp: a float64 copy of **v** pins the
+rotation angle 2n arctan‖v‖ only to rounding, and the screw axis's distance from the origin,
+which the dual part carries, turns that into a translation error ε n|sin 2β_k|·distance
+(β_k = (θ + kπ)/n); the singular shadow of odd n near α = π loses the axis under its huge
+pitch part instead. :func:`cayley_condition` estimates both from the coordinates;
+:func:`cayley_inverse`, :func:`cayley_branches` and :func:`shadow` emit one
+:class:`IllConditionedBranchWarning` per call where a shadow's condition number exceeds
+:data:`SHADOW_CONDITION_LIMIT`. The principal branch (κ ≤ 1 + π/2 for n ≥ 2) is never checked.
 """
 
 from __future__ import annotations
+
+import os
+import sys
+import warnings
 
 import numpy as np
 
@@ -64,12 +78,61 @@ __all__ = [
     "shadow",
     "check_branch",
     "pose_quaternion",
+    "cayley_condition",
     "SingularBranchError",
+    "IllConditionedBranchWarning",
+    "SHADOW_CONDITION_LIMIT",
 ]
+
+#: Shadow-branch coordinates whose condition number κ (:func:`cayley_condition`) exceeds this
+#: are reported by :class:`IllConditionedBranchWarning`. At κ = 10⁴ the expected error of the
+#: round trip cayley(v, n), ε·κ ≈ 2.2e-12 in the pose metric (|Δp|/max(1, ‖p‖)), exceeds the
+#: 1e-12 the principal branch is held to: 10⁴ is the smallest power of ten above
+#: 1e-12/ε ≈ 4.5e3 (docs/maths.md §3.10).
+SHADOW_CONDITION_LIMIT = 1e4
+
+_EPS = float(np.finfo(np.float64).eps)
 
 
 class SingularBranchError(ValueError):
     """A requested inverse branch has no finite coordinates at the given pose."""
+
+
+class IllConditionedBranchWarning(RuntimeWarning):
+    """Shadow-branch coordinates that pin their pose only to ε·κ, κ > SHADOW_CONDITION_LIMIT.
+
+    The coordinates are exact to rounding; it is the chart that is ill-conditioned there (a
+    shadow branch near the rotation angle 0 with the screw axis far from the origin, or the
+    singular shadow (n − 1)/2 of odd n near α = π with a pitch; docs/maths.md §3.10), so
+    cayley(v, n) misses the pose by about ``position_error``.
+    Attributes (of the worst pose of the call): ``condition`` κ, ``position_error`` (in the
+    pose's length unit), ``index`` (its batch index, () for a single pose), ``branch`` k
+    and ``n``. ``warnings.simplefilter("error", IllConditionedBranchWarning)`` turns it into
+    an exception.
+    """
+
+    def __init__(self, message: str, condition: float = float("nan"),
+                 position_error: float = float("nan"), index: tuple = (), branch: int = -1,
+                 n: int = 0):
+        super().__init__(message)
+        self.condition = condition
+        self.position_error = position_error
+        self.index = index
+        self.branch = branch
+        self.n = n
+
+
+_PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__))) + os.sep
+
+
+def _warn_at_caller(warning: Warning) -> None:
+    """``warnings.warn`` attributed to the first frame outside the dualkin package."""
+    frame = sys._getframe(1)
+    level = 2
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(_PACKAGE_DIR):
+        frame = frame.f_back
+        level += 1
+    warnings.warn(warning, stacklevel=level)
 
 
 # --- input handling ---------------------------------------------------------------------------
@@ -460,6 +523,18 @@ def cayley_inverse(q, n: int, branch=0) -> DualVector:
             at some pose — n = 1 at a half-turn, branch n/2 (n even) at α = 0, branch
             (n − 1)/2 (n odd) at α = π, or a shadow overflowing at α ≈ 0 — naming a branch
             that works.
+
+    Warns:
+        IllConditionedBranchWarning: (a ``RuntimeWarning``, once per call) a shadow branch
+            k ≥ 1 whose condition number :func:`cayley_condition` exceeds
+            :data:`SHADOW_CONDITION_LIMIT` at some pose — a small rotation angle with the screw
+            axis far from the origin (the coordinates' dual part grows like 1/α), or, for the
+            singular shadow (n − 1)/2 of odd n, a rotation angle near π with a pitch — where
+            cayley(v, n) misses the pose by ≈ ε κ max(1, ‖p‖) (docs/maths.md §3.10). The
+            message gives κ, that error, the pose and the branch; the principal branch 0 and
+            ``"auto"`` are not checked and never warn (κ ≤ 1 + π/2 for n ≥ 2; the Gibbs
+            vector n = 1, the only branch, is ill-conditioned near half-turns, docs/maths.md
+            §3.6).
     """
     n = check_order(n)
     qc = pose_quaternion(q)
@@ -471,7 +546,114 @@ def cayley_inverse(q, n: int, branch=0) -> DualVector:
     bad = singular | ~v.is_finite()
     if np.any(bad):
         _raise_singular(qc, n, b, bad)
+    _warn_if_ill_conditioned("cayley_inverse", v, n, b, lambda: _pose_info(qc))
     return v
+
+
+# --- conditioning of shadow branches (docs/maths.md §3.10) ------------------------------------
+def _sensitivity(v: DualVector, n: int, half_sin) -> np.ndarray:
+    """S = S₁ + S₂ (a length): the translation moved by a unit relative rounding of ``v``.
+
+    S₁ = 2n‖v⁰⊥‖/(1 + ‖v‖²) = n|sin 2β|·‖u⁰‖ (the length ‖Re v‖ fixes the rotation angle
+    2n arctan‖v‖, and the screw axis is ‖u⁰‖ from the origin); S₂ = 2 sin(α/2)‖v⁰‖/‖Re v‖
+    (the moment u⁰ = v⁰⊥/t is read across a dual part whose along-axis component
+    sec²β·d/2n may be much larger). v⁰⊥ is the part of Du v across Re v; both are 0 where
+    Re v = 0 (no rotation: nothing to amplify). ``half_sin`` = sin(α/2), broadcasting.
+    """
+    vr, vd = v.real, v.dual
+    r = _norm(vr)
+    has = r > 0
+    safe = np.where(has, r, 1.0)
+    vh = vr / safe[..., None]
+    perp = vd - vh * np.einsum("...i,...i->...", vh, vd)[..., None]
+    x = np.where(has, _norm(perp), 0.0)
+    big = r > 1.0
+    rb = np.where(big, r, 1.0)
+    # x/(1 + r²) without overflowing r² (a singular branch's coordinates reach 1e200)
+    s1 = 2.0 * n * np.where(big, (x / rb) / (rb + 1.0 / rb), x / (1.0 + r * r))
+    s2 = np.where(has, 2.0 * np.abs(half_sin) * (_norm(vd) / safe), 0.0)
+    return s1 + s2
+
+
+def _condition(sens: np.ndarray, p_norm: np.ndarray):
+    """(κ, expected |Δp|) from the sensitivity S and ‖p‖: κ = max(1, S/max(1, ‖p‖)),
+    |Δp| ≈ ε max(S, ‖p‖)."""
+    kappa = np.maximum(1.0, sens / np.maximum(1.0, p_norm))
+    return kappa, _EPS * np.maximum(sens, p_norm)
+
+
+def _pose_info(qc: DualQuaternion):
+    """(‖p‖, sin(α/2), α) of unit dual quaternions r + εs: ‖p‖ = 2‖s‖ (|s r*| = |s| and
+    ⟨r, s⟩ = 0), sin(α/2) = ‖Im r‖, α ∈ [0, π]."""
+    half_sin = _norm(qc.real[..., 1:])
+    return (2.0 * _norm(qc.dual), half_sin,
+            2.0 * np.arctan2(half_sin, np.abs(qc.real[..., 0])))
+
+
+def cayley_condition(v: DualVector, n: int):
+    """Condition number κ of Cayley-n coordinates and the translation error it implies.
+
+    Args:
+        v: coordinates of any branch, real and dual parts ``(*batch, 3)``.
+        n: order ≥ 1.
+
+    Returns:
+        ``(kappa, position_error)``, arrays of batch shape. With p the translation and α the
+        rotation angle of cayley(v, n), β = arctan‖Re v‖, u⁰ the moment of the screw axis
+        (‖u⁰‖ its distance from the origin) and v⁰⊥ the dual part across the real part:
+
+        * S = 2n‖v⁰⊥‖/(1 + ‖v‖²) + 2 sin(α/2)‖v⁰‖/‖Re v‖
+          (= n|sin 2β|‖u⁰‖ + 2 sin(α/2)‖u⁰ + ε-part along u‖, a length),
+        * κ = max(1, S/max(1, ‖p‖)) and ``position_error`` ≈ ε max(S, ‖p‖): the expected
+          miss of the round trip cayley(v, n) from the rounding of these float64 coordinates
+          (docs/maths.md §3.10; measured within a factor 10 of the true miss).
+
+        κ ≤ 1 + π/2 on the principal branch for n ≥ 2. It is large on a shadow k ≥ 1 near
+        α = 0 with the axis far from the origin (κ ≈ n|sin(2kπ/n)|‖p⊥‖/(α max(1, ‖p‖))), on
+        the singular shadow k = (n − 1)/2 (n odd) near α = π with a pitch d
+        (κ ≈ 2|d|/((π − α) max(1, ‖p‖))), and on the Gibbs vector (n = 1) near half-turns.
+    """
+    n = check_order(n)
+    v = _require_vector(v)
+    p_norm, half_sin, _ = _pose_info(cayley(v, n))
+    return _condition(_sensitivity(v, n, half_sin), p_norm)
+
+
+def _warn_if_ill_conditioned(name: str, v: DualVector, n: int, k, pose_info) -> None:
+    """One :class:`IllConditionedBranchWarning` if a shadow (k ≠ 0) has κ > the limit.
+
+    ``pose_info`` is a callable returning (‖p‖, sin(α/2), α), batch-shaped; it is called only
+    when some shadow's sensitivity bound (sin(α/2) ≤ 1) exceeds the limit, since κ ≤ S.
+    """
+    k = np.broadcast_to(np.asarray(k), v.batch_shape)
+    shadow_mask = k != 0
+    if not np.any(shadow_mask):
+        return
+    if not np.any(shadow_mask & (_sensitivity(v, n, 1.0) > SHADOW_CONDITION_LIMIT)):
+        return
+    pn, half_sin, angle = (np.broadcast_to(a, v.batch_shape) for a in pose_info())
+    sens = _sensitivity(v, n, half_sin)
+    kappa, err = _condition(sens, pn)
+    bad = shadow_mask & (kappa > SHADOW_CONDITION_LIMIT)
+    if not np.any(bad):
+        return
+    flat = int(np.argmax(np.where(bad, kappa, -np.inf).ravel()))
+    idx = tuple(int(i) for i in np.unravel_index(flat, bad.shape)) if bad.ndim else ()
+    kk, ka, er, pw = int(k[idx]), float(kappa[idx]), float(err[idx]), float(pn[idx])
+    alpha = float(angle[idx])
+    near = "0" if alpha < np.pi / 2 else "π"
+    where = "at this pose" if not bad.ndim else (
+        f"at {int(np.count_nonzero(bad))} of {bad.size} poses (worst at batch index {idx})")
+    msg = (
+        f"{name}: branch {kk} of the order-{n} Cayley map is ill-conditioned {where}:"
+        f" condition number {ka:.2g} > SHADOW_CONDITION_LIMIT = {SHADOW_CONDITION_LIMIT:g}."
+        f" Rounding these float64 coordinates moves the translation by ≈ {er:.2g}"
+        f" (‖p‖ = {pw:.3g}), so cayley(v, {n}) misses the pose by about that much: the"
+        f" rotation angle {alpha:.3g} rad is near this branch's singular angle {near}"
+        f" (docs/maths.md §3.10). The coordinates themselves are exact to rounding; the"
+        f" principal branch 0 (branch='auto') is accurate here"
+    )
+    _warn_at_caller(IllConditionedBranchWarning(msg, ka, er, idx, kk, n))
 
 
 def _raise_singular(qc: DualQuaternion, n: int, k: np.ndarray, bad: np.ndarray):
@@ -498,7 +680,9 @@ def cayley_branches(q, n: int) -> DualVector:
     """All n branches at once, batch shape ``(*batch, n)`` (last axis k = 0 … n − 1).
 
     Raises :class:`SingularBranchError` if any branch is singular at some pose; use
-    :func:`cayley_inverse` with ``branch="auto"`` for a branch that always exists.
+    :func:`cayley_inverse` with ``branch="auto"`` for a branch that always exists. Warns
+    like :func:`cayley_inverse` (:class:`IllConditionedBranchWarning`) for ill-conditioned
+    shadows.
     """
     n = check_order(n)
     qc = pose_quaternion(q)
@@ -513,6 +697,7 @@ def cayley_branches(q, n: int) -> DualVector:
     bad = singular | ~v.is_finite()
     if np.any(bad):
         _raise_singular(qb, n, kb, bad)
+    _warn_if_ill_conditioned("cayley_branches", v, n, kb, lambda: _pose_info(qb))
     return v
 
 
@@ -531,6 +716,10 @@ def shadow(v: DualVector, n: int, m: int = 1) -> DualVector:
 
     Raises:
         SingularBranchError: where the shadow is infinite (c|Re **v**| = 1, or m ≡ n/2 at Re **v** = 0).
+
+    Warns:
+        IllConditionedBranchWarning: as :func:`cayley_inverse`, where the shadow coordinates'
+            condition number exceeds :data:`SHADOW_CONDITION_LIMIT` (docs/maths.md §3.10).
     """
     n = check_order(n)
     v = _require_vector(v)
@@ -560,4 +749,6 @@ def shadow(v: DualVector, n: int, m: int = 1) -> DualVector:
     out = u * t
     if not np.all(out.is_finite()):
         raise SingularBranchError(f"shadow: S_{m} of order {n} overflows for this v")
+    # labelled by the branch the result lies on (S_m of a shadow may be the principal branch)
+    _warn_if_ill_conditioned("shadow", out, n, branch_of(out, n), lambda: _pose_info(cayley(v, n)))
     return out
