@@ -16,12 +16,9 @@ from dualkin import cli, commands
 
 
 def run(capsys, *argv):
-    """(exit code, stdout, stderr) of ``dualkin *argv`` in this process; argparse's own
-    errors exit through ``SystemExit``, whose code is returned."""
-    try:
-        code = cli.main(list(argv))
-    except SystemExit as exc:
-        code = exc.code
+    """(exit code, stdout, stderr) of ``dualkin *argv`` in this process (argparse's errors
+    too are returned, not raised)."""
+    code = cli.main(list(argv))
     out, err = capsys.readouterr()
     return code, out, err
 
@@ -162,6 +159,8 @@ def test_validate_backend_option(capsys):
 def test_no_command_prints_help(capsys):
     code, out, err = run(capsys)
     assert code == 2 and "fk" in out and "validate" in out
+    code, out, err = run(capsys, "fk", "--help")  # returned, not raised as SystemExit
+    assert code == 0 and "--precision" in out and err == ""
 
 
 def test_subcommands_are_discovered(monkeypatch):

@@ -72,21 +72,25 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     """Run the ``dualkin`` command with ``argv`` (default ``sys.argv[1:]``); returns the exit code.
 
-    Ctrl-C (``KeyboardInterrupt``) anywhere, in any subcommand, gives one line on stderr
-    and exit code 130, without a traceback.
+    Every exit is a returned code: argparse's errors (and ``--help``, ``--version``) too,
+    whose ``SystemExit`` is caught. Ctrl-C (``KeyboardInterrupt``) anywhere, in any
+    subcommand, gives one line on stderr and exit code 130, without a traceback.
     """
     prog = "dualkin"
     try:
         parser = build_parser()
-        args, extra = parser.parse_known_args(argv)
-        if getattr(args, "_run", None) is None:
-            if extra:
-                parser.error(f"unrecognized arguments: {' '.join(extra)}")
-            parser.print_help()
-            return 2
+        try:
+            args, extra = parser.parse_known_args(argv)
+            if getattr(args, "_run", None) is None:
+                if extra:
+                    parser.error(f"unrecognized arguments: {' '.join(extra)}")
+                parser.print_help()
+                return 2
+            if extra:  # said by the subcommand's parser: "dualkin fk: error: unrecognized …"
+                args._parser.error(f"unrecognized arguments: {' '.join(extra)}")
+        except SystemExit as exc:  # argparse: 2 after its one-line error, 0 after --help
+            return exc.code if isinstance(exc.code, int) else int(exc.code is not None)
         prog = args._parser.prog
-        if extra:  # said by the subcommand's parser: "dualkin fk: error: unrecognized …"
-            args._parser.error(f"unrecognized arguments: {' '.join(extra)}")
         try:
             return int(args._run(args) or 0)
         except UsageError as exc:
