@@ -102,7 +102,7 @@ def test_view_serves_until_sigint_and_leaves_no_process(tmp_path):
         assert proc.poll() is None                              # still serving
         proc.send_signal(signal.SIGINT)
         rest, err = proc.communicate(timeout=30)
-        assert proc.returncode == 0, err
+        assert proc.returncode == 130, err                      # 128 + SIGINT, as a shell
         assert "stopped" in rest and "Traceback" not in err
         assert wait_no_marked(marker) == []
     finally:

@@ -30,6 +30,8 @@ examples:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from . import integer, number, output_file
+
     p.add_argument("robot", nargs="?", default="panda",
                    help="robot name or URDF/MJCF path (default: panda)")
     p.add_argument("--q", nargs="+", metavar="Q",
@@ -44,56 +46,42 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    " --animate)")
     p.add_argument("--animate", action="store_true",
                    help="play the default smooth trajectory about q")
-    p.add_argument("--n", type=int, default=60, help="key frames of the animation (default 60)")
-    p.add_argument("--fps", type=float, default=20.0, help="key frames per second (default 20)")
-    p.add_argument("--amplitude", type=float, default=0.6,
+    p.add_argument("--n", type=integer(2), default=60,
+                   help="key frames of the animation, >= 2 (default 60)")
+    p.add_argument("--fps", type=number(positive=True), default=20.0,
+                   help="key frames per second (default 20)")
+    p.add_argument("--amplitude", type=number(), default=0.6,
                    help="amplitude of the default trajectory, rad or m (default 0.6)")
-    p.add_argument("--frame", help="end-effector frame, name or index (default: the robot's)")
-    p.add_argument("--cayley", type=int, default=3, metavar="N",
+    p.add_argument("--frame", help="end-effector frame, name or index 0 … nframes-1 (negative"
+                   " indices are rejected; default: the robot's)")
+    p.add_argument("--cayley", type=integer(1), default=3, metavar="N",
                    help="order n of the Cayley-n coordinates of the integration (default 3)")
-    p.add_argument("--substeps", type=int, default=None,
+    p.add_argument("--substeps", type=integer(1), default=None,
                    help="RK4 steps per key-frame interval (default: automatic, at least 8,"
                    " so that one step turns the end effector by at most 0.02 rad)")
     p.add_argument("--no-ghost", action="store_true", help="no Pinocchio ghost")
-    p.add_argument("--html", metavar="FILE", help="write the self-contained HTML page")
-    p.add_argument("--png", metavar="FILE", help="write a PNG snapshot (headless Chromium)")
-    p.add_argument("--width", type=int, default=800, help="PNG width (default 800)")
-    p.add_argument("--height", type=int, default=600, help="PNG height (default 600)")
+    p.add_argument("--html", metavar="FILE", type=output_file("HTML"),
+                   help="write the self-contained HTML page")
+    p.add_argument("--png", metavar="FILE", type=output_file("PNG"),
+                   help="write a PNG snapshot (headless Chromium)")
+    p.add_argument("--width", type=integer(16), default=800, help="PNG width (default 800)")
+    p.add_argument("--height", type=integer(16), default=600, help="PNG height (default 600)")
     p.add_argument("--open", action="store_true",
                    help="serve the live viewer and open it in the web browser")
-    p.add_argument("--port", type=int, default=None,
+    p.add_argument("--port", type=integer(1, 65535), default=None,
                    help="first HTTP port to try for the live viewer (default 7000; the next"
                    " free one is taken)")
     p.add_argument("--chromium", metavar="PATH",
                    help="Chromium executable for --png (default $DUALKIN_CHROMIUM or"
                    " /usr/bin/chromium)")
-    p.add_argument("--seed", type=int, default=0, help="seed for --q/--v random (default 0)")
+    p.add_argument("--seed", type=integer(0), default=0,
+                   help="seed for --q/--v random, >= 0 (default 0)")
     p.add_argument("--mimic", action="store_true", help="build URDF <mimic> tags as mimic joints")
-
-
-def _numbers(values, size: int, what: str, size_name: str, robot: str):
-    import numpy as np
-
-    from ..cli import UsageError
-
-    items = []
-    for v in values:
-        items += [s for s in v.replace(",", " ").split() if s]
-    try:
-        arr = np.array([float(s) for s in items])
-    except ValueError:
-        raise UsageError(f"--{what} takes {size} numbers ({size_name} = {size} for robot"
-                         f" '{robot}') or a keyword; got {' '.join(values)!r}") from None
-    if arr.size != size:
-        raise UsageError(f"--{what} needs {size} numbers ({size_name} = {size} for robot"
-                         f" '{robot}'), got {arr.size}")
-    if not np.all(np.isfinite(arr)):
-        raise UsageError(f"--{what} must be finite numbers, got {' '.join(values)!r}")
-    return arr
 
 
 def _configuration(args, robot):
     from ..robots import named_configuration, random_configurations
+    from . import numbers
 
     model = robot.model
     if args.q is None:
@@ -102,17 +90,18 @@ def _configuration(args, robot):
         if args.q[0] == "random":
             return random_configurations(model, 1, rng=args.seed)[0]
         return named_configuration(model, args.q[0])
-    return _numbers(args.q, model.nq, "q", "nq", robot.name)
+    return numbers(args.q, model.nq, "--q", "nq", robot.name, ("neutral", "random", "reference"))
 
 
 def _velocity(args, robot):
     from ..robots import random_velocities
+    from . import numbers
 
     if args.v is None:
         return None
     if len(args.v) == 1 and args.v[0] == "random":
         return random_velocities(robot.model, 1, rng=args.seed + 1)[0]
-    return _numbers(args.v, robot.model.nv, "v", "nv", robot.name)
+    return numbers(args.v, robot.model.nv, "--v", "nv", robot.name, ("random",))
 
 
 def _trajectory(path: str, robot):
@@ -124,21 +113,32 @@ def _trajectory(path: str, robot):
         Q = np.load(path) if path.endswith(".npy") else np.loadtxt(path, delimiter=None,
                                                                    ndmin=2)
     except (OSError, ValueError) as exc:
-        raise UsageError(f"--trajectory {path}: cannot read it ({exc})") from None
-    Q = np.asarray(Q, dtype=float)
+        raise UsageError(f"cannot read {path} ({exc})", "--trajectory") from None
+    try:
+        Q = np.asarray(Q, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise UsageError(f"{path} holds no array of numbers ({exc})", "--trajectory") from None
     if Q.ndim != 2 or Q.shape[1] != robot.model.nq or len(Q) < 2:
-        raise UsageError(f"--trajectory {path}: needs K >= 2 rows of nq = {robot.model.nq}"
-                         f" numbers for robot '{robot.name}', got shape {Q.shape}")
+        raise UsageError(f"{path} needs K >= 2 rows of nq = {robot.model.nq} numbers for"
+                         f" robot '{robot.name}', got shape {Q.shape}", "--trajectory")
+    if not np.all(np.isfinite(Q)):
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(Q))[0])
+        raise UsageError(f"{path} must hold finite numbers, got {Q[bad]} at row {bad[0]},"
+                         f" column {bad[1]}", "--trajectory")
     return Q
 
 
 def _serve(viewer) -> int:
-    """Keep the server alive until SIGINT/SIGTERM; then end it."""
+    """Keep the server alive until SIGINT/SIGTERM; then end it. The exit code is the shell's
+    convention for a signal: 128 + its number (130 for Ctrl-C, 143 for SIGTERM)."""
     import signal
     import sys
     import time
 
+    received = []
+
     def terminate(signum, frame):
+        received.append(signum)
         raise KeyboardInterrupt
 
     # SIGINT too: a shell starts background jobs with SIGINT ignored, and Python then
@@ -154,7 +154,7 @@ def _serve(viewer) -> int:
     except KeyboardInterrupt:
         viewer.close()
         print("stopped: meshcat server ended", flush=True)
-        return 0
+        return 128 + int(received[0] if received else signal.SIGINT)
     finally:
         for sig, handler in old.items():
             signal.signal(sig, handler)
@@ -181,50 +181,37 @@ def run(args) -> int:
     from ..cli import UsageError
 
     serve = args.open or (args.html is None and args.png is None)
-    # cheap checks first: output paths and Chromium, before loading anything
-    from ..viz.app.view import check_output_path
+    # cheap checks first (output paths and counts were checked while parsing): Chromium,
+    # then the robot, q, v and the frame, before anything is computed
+    if args.trajectory and args.q is not None:
+        raise UsageError("not allowed with argument --q: give --q or --trajectory, not both",
+                         "--trajectory")
     from ..viz.transport.png import ChromiumNotFoundError, RenderError, find_chromium
 
-    for path, what in ((args.html, "HTML"), (args.png, "PNG")):
-        if path is not None:
-            try:
-                check_output_path(path, what)
-            except OSError as exc:
-                raise UsageError(f"--{what.lower()}: {exc}") from None
     chromium = None
     if args.png is not None:
         try:
             chromium = find_chromium(args.chromium)
         except ChromiumNotFoundError as exc:
-            raise UsageError(f"--png needs headless Chromium: {exc}") from None
-    for name, value, low in (("--n", args.n, 2), ("--cayley", args.cayley, 1),
-                             ("--substeps", 1 if args.substeps is None else args.substeps, 1),
-                             ("--width", args.width, 16),
-                             ("--height", args.height, 16)):
-        if value < low:
-            raise UsageError(f"{name} must be an integer >= {low}, got {value}")
-    if not args.fps > 0:
-        raise UsageError(f"--fps must be positive, got {args.fps}")
-    if args.trajectory and args.q is not None:
-        raise UsageError("give --q or --trajectory, not both")
+            raise UsageError(f"needs headless Chromium: {exc}", "--png") from None
 
-    from ..robots import load
+    from . import frame_index, load_robot
 
-    try:
-        robot = load(args.robot, mimic=args.mimic)
-    except (ValueError, FileNotFoundError, RuntimeError, TypeError) as exc:
-        raise UsageError(str(exc)) from None
+    robot = load_robot(args.robot, mimic=args.mimic)
     q = _trajectory(args.trajectory, robot) if args.trajectory else _configuration(args, robot)
     v = _velocity(args, robot)
     animate = bool(args.animate or args.trajectory)
     if v is not None and animate:
-        raise UsageError("--v is for a static view; an animation takes v from its trajectory")
+        raise UsageError("is for a static view; an animation takes v from its trajectory",
+                         "--v")
+    frame = None if args.frame is None else \
+        frame_index(args.frame, [f.name for f in robot.model.frames], robot.name)
 
     from ..viz import ServerError, view
 
     try:
         vw = view(robot, q, v=v, animate=animate, n=args.n, fps=args.fps,
-                  amplitude=args.amplitude, frame=args.frame, cayley=args.cayley,
+                  amplitude=args.amplitude, frame=frame, cayley=args.cayley,
                   substeps=args.substeps, ghost=not args.no_ghost, html=args.html,
                   png=args.png, width=args.width, height=args.height, live=serve,
                   open=args.open, port=args.port, chromium=chromium)
