@@ -1,0 +1,55 @@
+"""What :func:`dualkin.ik.solve` returns."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["IKResult"]
+
+
+@dataclass(frozen=True, eq=False)
+class IKResult:
+    """Solutions of a batch of N inverse-kinematics targets.
+
+    Attributes:
+        q: ``(N, nq)`` the configurations (Pinocchio's layout), each the best one found for
+            its target (the lowest error over all attempts), within the joint limits.
+        success: ``(N,)`` bool, ``error ≤ tol`` and q within the limits.
+        iterations: ``(N,)`` int, steps taken (one forward kinematics each), summed over
+            the attempts.
+        attempts: ``(N,)`` int, 1 + the restarts this target used.
+        error: ``(N,)`` the error of q by the dual forward kinematics: for ``mode="pose"``
+            max(position error in m, rotation angle in rad), for ``"position"`` the
+            position error, for ``"orientation"`` the angle.
+        position_error, rotation_error: ``(N,)`` ‖p − p_target‖ (m) and the angle of
+            target⁻¹·current (rad, in [0, π]).
+        residual: ``(N, 6)`` the Cayley-n coordinates of target⁻¹·current on the automatic
+            branch, rows [e⁰; e] (dual part x, y, z, then real part x, y, z: the
+            [linear; angular] order of Pinocchio's Jacobians).
+        frame, n, mode, tol: the frame index and the options of the solve.
+    """
+
+    q: np.ndarray
+    success: np.ndarray
+    iterations: np.ndarray
+    attempts: np.ndarray
+    error: np.ndarray
+    position_error: np.ndarray
+    rotation_error: np.ndarray
+    residual: np.ndarray
+    frame: int
+    n: int
+    mode: str
+    tol: float
+
+    @property
+    def success_rate(self) -> float:
+        """Fraction of the targets solved."""
+        return float(np.mean(self.success)) if self.success.size else 1.0
+
+    def __repr__(self) -> str:
+        N = self.success.size
+        return (f"IKResult(N={N}, solved={int(self.success.sum())}, mode='{self.mode}', n={self.n},"
+                f" tol={self.tol:g}, mean iterations={float(np.mean(self.iterations)):.1f})")

@@ -1,0 +1,258 @@
+"""``solve``: batched inverse kinematics in Cayley-n coordinates (docs/ik.md).
+
+The loop runs over iterations, never over targets: every iteration is one batched forward
+kinematics (with the frame's LOCAL Jacobian) of the targets still running, one batched
+Cayley-n conversion, and one batched m × m solve (:mod:`dualkin.ik.step`); targets leave
+the active set when they converge, when their attempt stalls, or when it runs out of
+iterations, and failed ones restart from a new seed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..cayley.polynomials import check_order
+from ..quaternion import real as rq
+from . import residual as res_
+from .configuration import ConfigurationSpace
+from .result import IKResult
+from .step import bounded_step
+from .targets import as_targets
+
+__all__ = ["solve"]
+
+#: damping λ = μ · ‖r‖², clipped below at LAMBDA_MIN (Levenberg–Marquardt with a damping
+#: proportional to the squared residual converges quadratically, also near singularities)
+MU_INIT = 1e-2
+MU_MIN = 1e-8
+MU_MAX = 1e8
+MU_UP = 8.0
+MU_DOWN = 4.0
+LAMBDA_MIN = 1e-12
+#: an attempt stalls when its cost has not fallen below STALL_RATIO × its value
+#: STALL_WINDOW iterations ago (a local minimum), while its error is above STALL_ERROR
+STALL_WINDOW = 12
+STALL_RATIO = 0.5
+STALL_ERROR = 1e-5
+
+
+def _int(value, name: str, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ValueError(f"{name} must be an integer ≥ {low}, got {value!r}")
+    return int(value)
+
+
+def _frame(dm, frame) -> int:
+    if isinstance(frame, (list, tuple, np.ndarray)):
+        raise ValueError(
+            "frame must be one frame (a name or an index): solving for several frames at once"
+            f" is not supported yet, got {type(frame).__name__} {list(frame)!r}")
+    return dm.frame_id(frame)
+
+
+def _weights(weights) -> np.ndarray:
+    if weights is None:
+        return np.ones(6)
+    w = np.asarray(weights, dtype=np.float64)
+    if w.ndim == 0:
+        w = np.full(6, float(w))
+    if w.shape != (6,) or not np.isfinite(w).all() or np.any(w <= 0):
+        raise ValueError("weights must be None, a positive scalar or 6 positive finite numbers "
+                         "(rows [e⁰; e]: 3 translation-like, then 3 rotation), got "
+                         f"{np.asarray(weights).tolist()!r}")
+    return w
+
+
+def _seed_configurations(dm, cs, q0, N: int, rng) -> np.ndarray:
+    if q0 is None:
+        return cs.random(N, rng)
+    q = np.asarray(q0)
+    if q.ndim not in (1, 2) or (q.ndim == 2 and q.shape[0] not in (1, N)):
+        raise ValueError(f"q0 must be None, one configuration (nq,) = ({dm.nq},) or one per "
+                         f"target (N, nq) = ({N}, {dm.nq}), got shape {q.shape}")
+    q = dm.check_configuration(q)
+    q = np.array(np.broadcast_to(q.reshape(-1, dm.nq), (N, dm.nq)))
+    return cs.project(q)
+
+
+class _Problem:
+    """The targets, the frame and the model evaluation shared by every attempt."""
+
+    def __init__(self, dm, f: int, tr, ts, n: int, mode: str, w: np.ndarray, backend: str):
+        self.dm, self.f, self.n, self.mode, self.backend = dm, f, n, mode, backend
+        self.tr, self.ts = tr, ts
+        self.joint = int(dm.frames_parent_joint[f])
+        P = dm.frames_placement[f]
+        self.pr, self.ps = P[:4], P[4:]
+        self.rows = res_.rows(mode)
+        self.w = w[self.rows]
+        self.data = dm.create_data(tr.shape[0], velocities=False)
+
+    def frame_pose(self, q):
+        """(result, (r, s) ``(k, 4)`` of the frame's world placement) at q ``(k, nq)``."""
+        out = self.dm.forward_kinematics(q, data=self.data, backend=self.backend)
+        X = out.joint_placement(self.joint)
+        xr = rq.hamilton(X.real, self.pr)
+        xs = rq.hamilton(X.real, self.ps) + rq.hamilton(X.dual, self.pr)
+        return out, xr, xs
+
+    def evaluate(self, q, idx, jacobian: bool = True):
+        """At q ``(k, nq)`` for targets ``idx``: (D r, D s, residual (k, 6), error (k,),
+        weighted residual (k, m), weighted Jacobian (k, m, nv) or None)."""
+        out, xr, xs = self.frame_pose(q)
+        dr, ds = res_.relative_pose(self.tr[idx], self.ts[idx], xr, xs)
+        e = res_.residual(dr, ds, self.n)
+        err = res_.mode_error(dr, ds, self.mode)
+        r = e[:, self.rows] * self.w
+        A = None
+        if jacobian:
+            J = out.frame_jacobian(self.f, "local")
+            A = res_.residual_jacobian(e, J, self.n, self.mode, dr) * self.w[:, None]
+        return dr, ds, e, err, r, A
+
+
+class _State:
+    """Per-target state of the running attempts (arrays over all N targets)."""
+
+    def __init__(self, prob: _Problem, q: np.ndarray, nv: int):
+        N = q.shape[0]
+        m = prob.rows.stop - prob.rows.start
+        self.q = q
+        self.r = np.zeros((N, m))
+        self.A = np.zeros((N, m, nv))
+        self.cost = np.zeros(N)
+        self.err = np.full(N, np.inf)
+        self.mu = np.full(N, MU_INIT)
+        self.window = np.zeros(N)
+        self.step = np.zeros(N, dtype=np.int64)  # steps in the current attempt
+        self.iterations = np.zeros(N, dtype=np.int64)
+        self.attempts = np.zeros(N, dtype=np.int64)
+        self.best_q = q.copy()
+        self.best_err = np.full(N, np.inf)
+
+    def start(self, prob: _Problem, idx: np.ndarray, q: np.ndarray) -> None:
+        """Begin a new attempt for targets ``idx`` from the seeds q ``(k, nq)``."""
+        _, _, _, err, r, A = prob.evaluate(q, idx)
+        self.q[idx], self.r[idx], self.A[idx], self.err[idx] = q, r, A, err
+        self.cost[idx] = np.einsum("ki,ki->k", r, r)
+        self.window[idx] = self.cost[idx]
+        self.mu[idx] = MU_INIT
+        self.step[idx] = 0
+        self.attempts[idx] += 1
+        self.keep_best(idx)
+
+    def keep_best(self, idx: np.ndarray) -> None:
+        better = idx[self.err[idx] < self.best_err[idx]]
+        self.best_err[better] = self.err[better]
+        self.best_q[better] = self.q[better]
+
+
+def _run(prob: _Problem, cs: ConfigurationSpace, st: _State, tol: float, max_iterations: int,
+         restarts: int, rng) -> None:
+    """Iterate until every target converged or used its attempts. One loop for all attempts:
+    a target whose attempt ends without success restarts at once from a new seed, in the
+    same batch as the targets still iterating."""
+    act = np.flatnonzero(st.err > tol)
+    while act.size:
+        lam = np.maximum(st.mu[act] * st.cost[act], LAMBDA_MIN)
+        qa = st.q[act]
+        qv = qa[:, cs.euclid_q]
+        low = np.full((act.size, cs.nv), -np.inf)
+        high = np.full((act.size, cs.nv), np.inf)
+        low[:, cs.euclid_v] = cs.lower_v[cs.euclid_v] - qv
+        high[:, cs.euclid_v] = cs.upper_v[cs.euclid_v] - qv
+        dq = bounded_step(st.A[act], st.r[act], lam, low, high)
+        qc = cs.project(cs.integrate(qa, dq))
+        _, _, _, err_c, r_c, A_c = prob.evaluate(qc, act)
+        cost_c = np.einsum("ki,ki->k", r_c, r_c)
+        st.iterations[act] += 1
+        st.step[act] += 1
+        ok = cost_c < st.cost[act]
+        good = act[ok]
+        st.q[good], st.r[good], st.A[good] = qc[ok], r_c[ok], A_c[ok]
+        st.cost[good], st.err[good] = cost_c[ok], err_c[ok]
+        st.mu[act] = np.where(ok, np.maximum(st.mu[act] / MU_DOWN, MU_MIN),
+                              np.minimum(st.mu[act] * MU_UP, MU_MAX))
+        st.keep_best(good)
+        done = st.err[act] <= tol
+        # an attempt ends without success: out of steps, no descent step left (a stationary
+        # point), or stalled (the cost has not halved over the last STALL_WINDOW steps)
+        ended = ~done & ((st.step[act] >= max_iterations) | (st.mu[act] >= MU_MAX))
+        check = (st.step[act] % STALL_WINDOW) == 0
+        stalled = check & (st.cost[act] > STALL_RATIO * st.window[act]) & (
+            st.err[act] > STALL_ERROR)
+        ended |= ~done & stalled
+        st.window[act[check]] = st.cost[act[check]]
+        left = st.attempts[act] <= restarts
+        again = act[ended & left]
+        act = act[~done & (~ended | left)]
+        if again.size:
+            st.start(prob, again, cs.restart(st.q[again], rng))
+        act = act[st.err[act] > tol]  # (a new seed may already be a solution)
+
+
+def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
+          max_iterations: int = 100, restarts: int = 5, joint_limits: bool = True,
+          mode: str = "pose", weights=None, seed=0, backend: str = "auto") -> IKResult:
+    """Inverse kinematics of one frame for N targets at once, in Cayley-n coordinates.
+
+    Each step is a bound-constrained Levenberg–Marquardt step on the residual
+    **e** = cay_n⁻¹(T⁻¹ ⊗ X(q)) (automatic branch) with the Jacobian dcay_n⁻ᵀ(**e**) J_LOCAL
+    (Eq. 89 in the body form; docs/ik.md). Joint limits are bounds of the step; angles
+    of unbounded joints, and of revolute joints whose range spans 2π, wrap.
+
+    Args:
+        dm: a :class:`~dualkin.bridge.DualModel`.
+        frame: the frame, by name or index (one frame: a list raises ``ValueError``).
+        targets: N target poses of the frame in the world: a ``DualQuaternion`` batch
+            ``(N,)`` (components (w, x, y, z), r + ε½pr), an array of homogeneous matrices
+            ``(N, 4, 4)``, or a list of ``pin.SE3`` (anything with ``.homogeneous``).
+        q0: the first seed: None (random within the limits, from ``seed``), one
+            configuration ``(nq,)`` or one per target ``(N, nq)``; it is brought into the
+            limits (clamped; wrapping angles wrapped).
+        n: the Cayley order (≥ 2: n = 1 is singular at half-turns).
+        tol: success threshold on the error (m and rad).
+        max_iterations: steps per attempt.
+        restarts: how many times a target that failed an attempt restarts from a new
+            random seed within the limits.
+        joint_limits: enforce ``model.lowerPositionLimit`` / ``upperPositionLimit``.
+        mode: ``"pose"``, ``"position"`` (the frame origin only) or ``"orientation"``.
+        weights: None or 6 positive weights of the residual rows [e⁰; e] (3 translation-
+            like rows, then 3 rotation rows), e.g. to trade metres against radians.
+        seed: int or ``numpy.random.Generator`` for the random seeds.
+        backend: the forward-kinematics backend (``"auto"``, ``"numba"``, ``"numpy"``).
+
+    Returns:
+        :class:`~dualkin.ik.IKResult` with ``q (N, nq)``, ``success``, ``iterations``,
+        ``attempts``, ``error``, ``residual (N, 6)``.
+    """
+    if not (hasattr(dm, "forward_kinematics") and hasattr(dm, "frames_parent_joint")):
+        raise TypeError(f"dm must be a dualkin.bridge.DualModel, got {type(dm).__name__}")
+    f = _frame(dm, frame)
+    n = check_order(n)
+    if n < 2:
+        raise ValueError(f"n must be an integer ≥ 2 (Cayley-1 coordinates are infinite at a "
+                         f"half-turn), got {n}")
+    if not (isinstance(tol, (int, float, np.floating)) and np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be a positive finite number, got {tol!r}")
+    max_iterations = _int(max_iterations, "max_iterations", 1)
+    restarts = _int(restarts, "restarts", 0)
+    if mode not in res_.MODES:
+        raise ValueError(f"mode must be one of {', '.join(res_.MODES)}, got {mode!r}")
+    w = _weights(weights)
+    tr, ts = as_targets(targets)
+    N = tr.shape[0]
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    cs = ConfigurationSpace(dm, joint_limits=bool(joint_limits))
+    q = _seed_configurations(dm, cs, q0, N, rng)
+    prob = _Problem(dm, f, tr, ts, n, mode, w, backend)
+
+    st = _State(prob, q, dm.nv)
+    st.start(prob, np.arange(N), q.copy())
+    _run(prob, cs, st, float(tol), max_iterations, restarts, rng)
+    best_q = st.best_q
+    dr, ds, e, err, _, _ = prob.evaluate(best_q, np.arange(N), jacobian=False)
+    pos, ang = res_.pose_errors(dr, ds)
+    return IKResult(q=best_q, success=(err <= tol) & cs.within_limits(best_q),
+                    iterations=st.iterations, attempts=st.attempts, error=err, position_error=pos,
+                    rotation_error=ang, residual=e, frame=f, n=n, mode=mode, tol=float(tol))
