@@ -115,3 +115,17 @@ CONDITION_ESTIMATE_FACTOR = 10.0
 #: the warned κ and error, and cayley_condition's, against the closed form n|sin 2β|·axis
 #: distance (the float64 coordinates pin ‖p‖ itself only to ε κ ≲ 1e-3)
 CONDITION_FORMULA = 1e-2
+
+# --- inverse kinematics (tests/test_ik.py, issue 17) -----------------------------------------
+#: the acceptance's success threshold: pose error by Pinocchio's FK (m and rad)
+IK_POSE = 1e-9
+#: dualkin.ik's own error of q against the one Pinocchio's FK gives (both near 1e-10)
+IK_ERROR_AGREEMENT = 1e-12
+#: q ⊕ dq against pin.integrate (the poses of every joint, and pin.difference)
+IK_INTEGRATE = 1e-12
+#: the residual's Jacobian against Richardson-extrapolated central differences of the
+#: residual along q ⊕ t·δ (scale-relative; measured ≤ 2e-9 at h = 1e-3)
+IK_JACOBIAN_FD = 1e-7
+#: the least success rate the small test batches must reach (restarts = 5); the benchmark
+#: (benchmarks/ik.py) measures the real rates at N = 10⁴
+IK_TEST_SUCCESS = 0.9

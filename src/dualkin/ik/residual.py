@@ -30,7 +30,8 @@ from ..cayley.fast import cayley_inverse_arrays
 from ..kinematics.fast import dcay_inv_apply_arrays
 from ..quaternion import real as rq
 
-__all__ = ["MODES", "relative_pose", "residual", "pose_errors", "residual_jacobian", "rows"]
+__all__ = ["MODES", "relative_pose", "residual", "mode_residual", "pose_errors",
+           "residual_jacobian", "rows", "translation", "other_half_turn"]
 
 MODES = ("pose", "position", "orientation")
 _CONJ = np.array([1.0, -1.0, -1.0, -1.0])
@@ -51,6 +52,26 @@ def residual(dr, ds, n: int) -> np.ndarray:
     """``(N, 6)`` Cayley-n coordinates [e⁰; e] of D on the automatic branch (module doc)."""
     vr, vd = cayley_inverse_arrays(dr, ds, n, check=False)
     return np.concatenate([vd, vr], axis=-1)
+
+
+def other_half_turn(e: np.ndarray) -> np.ndarray:
+    """``(N, 6)`` the coordinates [e⁰′; e′] of the same half-turn pose read with the opposite
+    axis: at a rotation angle of exactly π, (π, **u**) and (π, −**u**) are one rotation, and
+    the residual's automatic branch picks **u** by the sign convention alone. With
+    **e** = tan(**α**/2n)**u**, **α** = π + εd and û = e/|e|: e′ = −e and
+    e⁰′ = −e⁰ + 2(e⁰·û)û (the dual angle's dual part d = p·u changes sign with the axis)."""
+    er, ed = e[:, 3:], e[:, :3]
+    u = er / np.maximum(np.linalg.norm(er, axis=1, keepdims=True), 1e-300)
+    return np.concatenate([-ed + 2.0 * np.einsum("ki,ki->k", ed, u)[:, None] * u, -er], axis=1)
+
+
+def mode_residual(e: np.ndarray, dr, ds, n: int, mode: str) -> np.ndarray:
+    """``(N, m)`` what ``mode`` drives to zero: the pose residual [e⁰; e] (m = 6), the
+    Cayley-n coordinates p_D/(2n) of D's translation alone (``"position"``), or e
+    (``"orientation"``)."""
+    if mode == "position":
+        return translation(dr, ds) * (0.5 / n)
+    return e[:, rows(mode)]
 
 
 def translation(dr, ds) -> np.ndarray:

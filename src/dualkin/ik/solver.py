@@ -96,14 +96,18 @@ class _Problem:
         xs = rq.hamilton(X.real, self.ps) + rq.hamilton(X.dual, self.pr)
         return out, xr, xs
 
-    def evaluate(self, q, idx, jacobian: bool = True):
+    def evaluate(self, q, idx, jacobian: bool = True, other_axis: bool = False):
         """At q ``(k, nq)`` for targets ``idx``: (D r, D s, residual (k, 6), error (k,),
-        weighted residual (k, m), weighted Jacobian (k, m, nv) or None)."""
+        weighted residual (k, m), weighted Jacobian (k, m, nv) or None). ``other_axis``:
+        the residual of a half-turn read with the opposite axis
+        (:func:`dualkin.ik.residual.other_half_turn`)."""
         out, xr, xs = self.frame_pose(q)
         dr, ds = res_.relative_pose(self.tr[idx], self.ts[idx], xr, xs)
         e = res_.residual(dr, ds, self.n)
+        if other_axis:
+            e = res_.other_half_turn(e)
         err = res_.mode_error(dr, ds, self.mode)
-        r = e[:, self.rows] * self.w
+        r = res_.mode_residual(e, dr, ds, self.n, self.mode) * self.w
         A = None
         if jacobian:
             J = out.frame_jacobian(self.f, "local")
@@ -122,6 +126,7 @@ class _State:
         self.A = np.zeros((N, m, nv))
         self.cost = np.zeros(N)
         self.err = np.full(N, np.inf)
+        self.half_turn = np.zeros(N, dtype=bool)  # the relative rotation is π exactly
         self.mu = np.full(N, MU_INIT)
         self.window = np.zeros(N)
         self.step = np.zeros(N, dtype=np.int64)  # steps in the current attempt
@@ -132,8 +137,9 @@ class _State:
 
     def start(self, prob: _Problem, idx: np.ndarray, q: np.ndarray) -> None:
         """Begin a new attempt for targets ``idx`` from the seeds q ``(k, nq)``."""
-        _, _, _, err, r, A = prob.evaluate(q, idx)
+        dr, _, _, err, r, A = prob.evaluate(q, idx)
         self.q[idx], self.r[idx], self.A[idx], self.err[idx] = q, r, A, err
+        self.half_turn[idx] = (dr[:, 0] == 0.0) & (prob.mode != "position")
         self.cost[idx] = np.einsum("ki,ki->k", r, r)
         self.window[idx] = self.cost[idx]
         self.mu[idx] = MU_INIT
@@ -163,14 +169,28 @@ def _run(prob: _Problem, cs: ConfigurationSpace, st: _State, tol: float, max_ite
         high[:, cs.euclid_v] = cs.upper_v[cs.euclid_v] - qv
         dq = bounded_step(st.A[act], st.r[act], lam, low, high)
         qc = cs.project(cs.integrate(qa, dq))
-        _, _, _, err_c, r_c, A_c = prob.evaluate(qc, act)
+        dr_c, _, _, err_c, r_c, A_c = prob.evaluate(qc, act)
         cost_c = np.einsum("ki,ki->k", r_c, r_c)
+        half = np.flatnonzero(st.half_turn[act])
+        if half.size:  # at a half-turn exactly, also step along the other axis; keep the better
+            ht = act[half]
+            _, _, _, _, r_o, A_o = prob.evaluate(qa[half], ht, other_axis=True)
+            dq_o = bounded_step(A_o, r_o, lam[half], low[half], high[half])
+            q_o = cs.project(cs.integrate(qa[half], dq_o))
+            dr_o, _, _, err_o, r_oc, A_oc = prob.evaluate(q_o, ht)
+            cost_o = np.einsum("ki,ki->k", r_oc, r_oc)
+            take = cost_o < cost_c[half]
+            sel = half[take]
+            qc[sel], err_c[sel], r_c[sel], A_c[sel] = q_o[take], err_o[take], r_oc[take], A_oc[take]
+            cost_c[sel], dr_c[sel] = cost_o[take], dr_o[take]
+            st.half_turn[ht] = False
         st.iterations[act] += 1
         st.step[act] += 1
         ok = cost_c < st.cost[act]
         good = act[ok]
         st.q[good], st.r[good], st.A[good] = qc[ok], r_c[ok], A_c[ok]
         st.cost[good], st.err[good] = cost_c[ok], err_c[ok]
+        st.half_turn[good] = (dr_c[ok, 0] == 0.0) & (prob.mode != "position")
         st.mu[act] = np.where(ok, np.maximum(st.mu[act] / MU_DOWN, MU_MIN),
                               np.minimum(st.mu[act] * MU_UP, MU_MAX))
         st.keep_best(good)

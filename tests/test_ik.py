@@ -1,0 +1,305 @@
+"""dualkin.ik.solve (issue 17): judged by Pinocchio's FK, finite differences and pin.integrate."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from helpers import richardson_derivative, scale_relative_error
+from tolerances import (
+    IK_ERROR_AGREEMENT,
+    IK_INTEGRATE,
+    IK_JACOBIAN_FD,
+    IK_POSE,
+    IK_TEST_SUCCESS,
+)
+
+import dualkin.robots
+from dualkin.bridge import DualModel
+from dualkin.ik import IKResult, solve
+from dualkin.ik import residual as ikres
+from dualkin.ik.configuration import ConfigurationSpace
+from dualkin.quaternion import DualQuaternion
+
+ROBOTS = {"panda": "panda_hand_tcp", "ur5": "tool0", "talos_arm": None}
+_CACHE: dict = {}
+
+
+def setup(name):
+    """(robot, dm, frame name) of a robot, loaded once per session."""
+    if name not in _CACHE:
+        robot = dualkin.robots.load(name, geometry=False)
+        frame = ROBOTS.get(name) or robot.end_effector
+        _CACHE[name] = (robot, DualModel(robot.model, name), frame)
+    return _CACHE[name]
+
+
+def targets_of(dm, frame, q):
+    """Homogeneous matrices (N, 4, 4) of the frame at q, by the dual FK."""
+    return dm.forward_kinematics(q).frame_placement(frame).homogeneous().copy()
+
+
+def pinocchio_errors(model, frame, H, q):
+    """(position error, rotation angle) (N,) of q against targets H by Pinocchio's FK."""
+    data = model.createData()
+    fid = model.getFrameId(frame)
+    pos, ang = np.empty(len(q)), np.empty(len(q))
+    for i in range(len(q)):
+        pin.framesForwardKinematics(model, data, q[i])
+        M, T = data.oMf[fid], pin.SE3(H[i])
+        pos[i] = np.linalg.norm(M.translation - T.translation)
+        ang[i] = np.linalg.norm(pin.log3(T.rotation.T @ M.rotation))
+    return pos, ang
+
+
+def within_limits(model, q):
+    lo, hi = np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)
+    return np.all((q >= lo) & (q <= hi), axis=1)
+
+
+# --- configuration space ------------------------------------------------------------------------
+def test_integrate_matches_pin_integrate_on_every_joint_kind(rng):
+    robot = dualkin.robots.load("all_joints", geometry=False)
+    model = robot.model
+    cs = ConfigurationSpace(DualModel(model))
+    q = dualkin.robots.random_configurations(model, 12, rng=rng)
+    dq = rng.normal(size=(12, model.nv))
+    out = cs.integrate(q, dq)
+    data, ref_data = model.createData(), model.createData()
+    worst = 0.0
+    for i in range(12):
+        ref = pin.integrate(model, q[i], dq[i])
+        worst = max(worst, float(np.abs(pin.difference(model, ref, out[i])).max()))
+        pin.forwardKinematics(model, data, out[i])
+        pin.forwardKinematics(model, ref_data, ref)
+        for j in range(model.njoints):
+            worst = max(worst, float(np.abs(data.oMi[j].homogeneous
+                                            - ref_data.oMi[j].homogeneous).max()))
+    assert worst <= IK_INTEGRATE
+
+
+def test_restart_seeds_are_within_limits_and_leave_the_bound_a_failure_ended_at():
+    robot, dm, _ = setup("talos_arm")
+    cs = ConfigurationSpace(dm)
+    failed = dualkin.robots.random_configurations(robot.model, 500, rng=3)
+    failed[:, 2] = cs.upper_q[2]  # every failed attempt ended at the upper bound of joint 3
+    new = cs.restart(failed, np.random.default_rng(4))
+    assert within_limits(robot.model, new).all()
+    mid = 0.5 * (cs.lower_q[2] + cs.upper_q[2])
+    assert np.all(new[:, 2] <= mid)
+    others = new[:, [0, 1, 3]]  # the other coordinates are drawn on their whole range
+    assert np.any(others > 0.5 * (cs.lower_q[[0, 1, 3]] + cs.upper_q[[0, 1, 3]]), axis=0).all()
+
+
+# --- the residual's Jacobian ----------------------------------------------------------------------
+@pytest.mark.parametrize("mode", ["pose", "position", "orientation"])
+@pytest.mark.parametrize("name", ["panda", "ur5"])
+def test_residual_jacobian_equals_finite_differences(name, mode, rng):
+    robot, dm, frame = setup(name)
+    cs = ConfigurationSpace(dm)
+    q = dualkin.robots.random_configurations(robot.model, 6, rng=rng)
+    H = targets_of(dm, frame, dualkin.robots.random_configurations(robot.model, 6, rng=rng))
+    T = DualQuaternion.from_matrix(H)
+    n = 3
+
+    def e_at(qq):
+        X = dm.forward_kinematics(qq).frame_placement(frame)
+        dr, ds = ikres.relative_pose(T.real, T.dual, np.asarray(X.real), np.asarray(X.dual))
+        return ikres.mode_residual(ikres.residual(dr, ds, n), dr, ds, n, mode), dr
+
+    res = dm.forward_kinematics(q)
+    e, dr = e_at(q)
+    full = ikres.residual(*ikres.relative_pose(T.real, T.dual, np.asarray(
+        res.frame_placement(frame).real), np.asarray(res.frame_placement(frame).dual)), n)
+    J = ikres.residual_jacobian(full, res.frame_jacobian(frame, "local"), n, mode, dr)
+    for _ in range(3):
+        delta = rng.normal(size=(6, dm.nv))
+        fd = richardson_derivative(lambda t, d=delta: e_at(cs.integrate(q, t * d))[0], 0.0, 1e-3)
+        assert scale_relative_error(np.einsum("kij,kj->ki", J, delta), fd) <= IK_JACOBIAN_FD
+
+
+# --- convergence --------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", list(ROBOTS))
+def test_solves_random_targets_judged_by_pinocchio(name):
+    robot, dm, frame = setup(name)
+    model = robot.model
+    N = 40
+    H = targets_of(dm, frame, dualkin.robots.random_configurations(model, N, rng=11))
+    res = solve(dm, frame, H, seed=12)
+    assert isinstance(res, IKResult) and res.q.shape == (N, model.nq)
+    pos, ang = pinocchio_errors(model, frame, H, res.q)
+    solved = (np.maximum(pos, ang) <= IK_POSE) & within_limits(model, res.q)
+    assert np.mean(solved) >= IK_TEST_SUCCESS
+    assert np.all(solved[res.success])  # what it calls a success is one by Pinocchio
+    assert np.abs(res.error - np.maximum(pos, ang)).max() <= IK_ERROR_AGREEMENT
+    assert np.abs(res.position_error - pos).max() <= IK_ERROR_AGREEMENT
+    assert np.abs(res.rotation_error - ang).max() <= IK_ERROR_AGREEMENT
+    assert within_limits(model, res.q).all()
+    assert np.all((res.attempts >= 1) & (res.attempts <= 6))
+    assert np.all(res.iterations <= 100 * res.attempts)
+    assert np.abs(res.residual[res.success]).max() <= IK_POSE  # |e| ≈ error / 2n at the solution
+
+
+@pytest.mark.parametrize("mode", ["position", "orientation"])
+def test_position_and_orientation_modes(mode):
+    robot, dm, frame = setup("panda")
+    H = targets_of(dm, frame, dualkin.robots.random_configurations(robot.model, 20, rng=5))
+    res = solve(dm, frame, H, mode=mode, seed=6)
+    pos, ang = pinocchio_errors(robot.model, frame, H, res.q)
+    judged = pos if mode == "position" else ang
+    assert np.mean(judged <= IK_POSE) >= IK_TEST_SUCCESS
+    assert np.all(judged[res.success] <= IK_POSE)
+    assert np.abs(res.error - judged).max() <= IK_ERROR_AGREEMENT
+
+
+def _half_turn(dm, frame, q0, axis_world, angle):
+    """Target = rotation by ``angle`` about a world axis through the origin, times X(q0)."""
+    X = dm.forward_kinematics(q0).frame_placement(frame)
+    half = 0.5 * angle
+    w = 0.0 if angle == np.pi else np.cos(half)  # θ = π exactly: w = 0 exactly
+    rot = DualQuaternion(np.array([w, *(np.sin(half) * axis_world)]), np.zeros(4))
+    return rot * DualQuaternion(np.asarray(X.real), np.asarray(X.dual))
+
+
+@pytest.mark.parametrize("angle", [np.pi, np.pi - 1e-9], ids=["pi", "pi-1e-9"])
+def test_half_turn_from_the_seed_converges(angle):
+    """A target at a relative half-turn from the seed: panda turned about its base axis
+    (joint 1, reachable since q₁ + π is within its limits). Exactly at π both senses of the
+    axis are tried on the first step."""
+    robot, dm, frame = setup("panda")
+    model = robot.model
+    q0 = dualkin.robots.random_configurations(model, 8, rng=21)
+    q0[:, 0] = np.linspace(-2.6, -0.5, 8)  # q₁ + π ∈ [lower, upper]
+    T = _half_turn(dm, frame, q0, np.array([0.0, 0.0, 1.0]), angle)
+    X0 = dm.forward_kinematics(q0).frame_placement(frame)
+    dr, ds = ikres.relative_pose(T.real, T.dual, np.asarray(X0.real), np.asarray(X0.dual))
+    _, start = ikres.pose_errors(dr, ds)
+    assert np.allclose(start, angle, atol=1e-12, rtol=0)  # the seed is at a half-turn
+    assert np.isfinite(ikres.residual(dr, ds, 3)).all()
+    res = solve(dm, frame, T, q0, seed=0)
+    H = T.matrix()
+    pos, ang = pinocchio_errors(model, frame, H, res.q)
+    assert res.success.all() and np.all(np.maximum(pos, ang) <= IK_POSE)
+    assert within_limits(model, res.q).all()
+
+
+def test_half_turn_about_the_tool_axis_ur5():
+    """ur5: a half-turn about tool0's own z axis (wrist 3, range ±2π) from the seed."""
+    robot, dm, frame = setup("ur5")
+    q0 = dualkin.robots.random_configurations(robot.model, 8, rng=22)
+    q0[:, 5] = np.clip(q0[:, 5], -np.pi, np.pi)
+    X = dm.forward_kinematics(q0).frame_placement(frame)
+    X = DualQuaternion(np.asarray(X.real), np.asarray(X.dual))
+    J = dm.forward_kinematics(q0).frame_jacobian(frame, "local")
+    axis = J[:, 3:, 5] / np.linalg.norm(J[:, 3:, 5], axis=1, keepdims=True)
+    turn = DualQuaternion(np.concatenate([np.zeros((8, 1)), axis], 1), np.zeros((8, 4)))
+    T = X * turn  # angle π exactly relative to the seed
+    res = solve(dm, frame, T, q0, restarts=0, seed=0)
+    pos, ang = pinocchio_errors(robot.model, frame, T.matrix(), res.q)
+    assert res.success.all() and np.all(np.maximum(pos, ang) <= IK_POSE)
+
+
+def test_unreachable_targets_fail_cleanly():
+    robot, dm, frame = setup("panda")
+    model = robot.model
+    H = targets_of(dm, frame, dualkin.robots.random_configurations(model, 6, rng=31))
+    H[:, :3, 3] += np.array([3.0, 0.0, 0.0])  # 3 m beyond a 0.9 m reach
+    q0 = dualkin.robots.random_configurations(model, 6, rng=32)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = solve(dm, frame, H, q0, seed=33)
+    assert not res.success.any()
+    assert np.isfinite(res.q).all() and within_limits(model, res.q).all()
+    assert np.isfinite(res.error).all() and np.isfinite(res.residual).all()
+    pos, ang = pinocchio_errors(model, frame, H, res.q)
+    assert np.abs(res.error - np.maximum(pos, ang)).max() <= IK_ERROR_AGREEMENT
+    start_pos, start_ang = pinocchio_errors(model, frame, H, q0)
+    assert np.all(pos <= start_pos)  # the best error found, never worse than the seed's
+    assert np.all(res.attempts == 6)
+
+
+def test_continuous_joints_wrap():
+    """A chain of unbounded revolute joints (q = (cos θ, sin θ)): solved, q unit pairs."""
+    model = pin.Model()
+    parent = 0
+    for k in range(6):
+        joint = pin.JointModelRUBZ() if k % 2 == 0 else pin.JointModelRUBY()
+        place = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.3 if k else 0.0]))
+        parent = model.addJoint(parent, joint, place, f"j{k}")
+    model.addFrame(pin.Frame("tip", parent, pin.SE3(np.eye(3), np.array([0.1, 0.0, 0.2])),
+                             pin.FrameType.OP_FRAME))
+    dm = DualModel(model, "rub_chain")
+    H = targets_of(dm, "tip", dualkin.robots.random_configurations(model, 20, rng=41))
+    res = solve(dm, "tip", H, seed=42)
+    pos, ang = pinocchio_errors(model, "tip", H, res.q)
+    assert np.mean(np.maximum(pos, ang) <= IK_POSE) >= IK_TEST_SUCCESS
+    pairs = res.q.reshape(20, 6, 2)
+    assert np.abs(np.linalg.norm(pairs, axis=-1) - 1.0).max() <= 1e-14
+
+
+# --- inputs -------------------------------------------------------------------------------------
+def test_target_forms_agree():
+    robot, dm, frame = setup("ur5")
+    H = targets_of(dm, frame, dualkin.robots.random_configurations(robot.model, 5, rng=51))
+    q0 = dualkin.robots.random_configurations(robot.model, 5, rng=52)
+    a = solve(dm, frame, H, q0, seed=1)
+    b = solve(dm, frame, [pin.SE3(h) for h in H], q0, seed=1)
+    c = solve(dm, frame, DualQuaternion.from_matrix(H), q0, seed=1)
+    for other in (b, c):
+        assert np.array_equal(a.q, other.q) and np.array_equal(a.success, other.success)
+    one = solve(dm, frame, pin.SE3(H[0]), q0[0], seed=1)
+    assert one.q.shape == (1, robot.model.nq) and np.array_equal(one.q[0], a.q[0])
+
+
+def test_q0_one_or_one_per_target():
+    robot, dm, frame = setup("panda")
+    qt = dualkin.robots.random_configurations(robot.model, 4, rng=61)
+    H = targets_of(dm, frame, qt)
+    res = solve(dm, frame, H, qt)  # started at the solutions: nothing to do
+    assert res.success.all() and np.all(res.iterations == 0) and np.array_equal(res.q, qt)
+    res = solve(dm, frame, H, qt[2])  # one seed for all: target 2 is solved from the start
+    assert res.iterations[2] == 0 and np.array_equal(res.q[2], qt[2])
+    assert res.success.mean() >= 0.5
+
+
+def test_deterministic_under_the_seed():
+    robot, dm, frame = setup("talos_arm")
+    H = targets_of(dm, frame, dualkin.robots.random_configurations(robot.model, 12, rng=71))
+    a, b = solve(dm, frame, H, seed=5), solve(dm, frame, H, seed=5)
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.iterations, b.iterations)
+    c = solve(dm, frame, H, seed=6)
+    assert not np.array_equal(a.q, c.q)
+
+
+def test_bad_input_errors():
+    robot, dm, frame = setup("panda")
+    H = targets_of(dm, frame, dualkin.robots.random_configurations(robot.model, 3, rng=81))
+    with pytest.raises(KeyError, match="panda_hand_tcpp"):
+        solve(dm, "panda_hand_tcpp", H)
+    with pytest.raises(ValueError, match="one frame"):
+        solve(dm, [frame, "panda_hand"], H)
+    with pytest.raises(ValueError, match=r"targets must have shape \(N, 4, 4\).*\(3, 3, 4\)"):
+        solve(dm, frame, H[:, :3, :])
+    bad = H.copy()
+    bad[1, 0, 3] = np.nan
+    with pytest.raises(ValueError, match="targets must be finite.*target 1"):
+        solve(dm, frame, bad)
+    bad = H.copy()
+    bad[2, :3, :3] *= 1.01
+    with pytest.raises(ValueError, match="rotation.*target 2"):
+        solve(dm, frame, bad)
+    T = DualQuaternion.from_matrix(H)
+    with pytest.raises(ValueError, match="unit dual quaternions.*target 0"):
+        solve(dm, frame, DualQuaternion(T.real * 1.1, T.dual))
+    with pytest.raises(ValueError, match="q0 must be"):
+        solve(dm, frame, H, np.zeros((2, dm.nq)))
+    with pytest.raises(ValueError, match="mode must be one of"):
+        solve(dm, frame, H, mode="posture")
+    with pytest.raises(ValueError, match="n must be an integer ≥ 2"):
+        solve(dm, frame, H, n=1)
+    with pytest.raises(ValueError, match="weights"):
+        solve(dm, frame, H, weights=[1.0, 1.0, -1.0, 1.0, 1.0, 1.0])
+    with pytest.raises(ValueError, match="restarts"):
+        solve(dm, frame, H, restarts=-1)
