@@ -145,6 +145,9 @@ def _serve(viewer) -> int:
     # installs no KeyboardInterrupt handler
     old = {sig: signal.signal(sig, terminate) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
+        # said once the handlers are in place: a signal sent on reading it is handled
+        print(f"viewer: {viewer.url}", flush=True)
+        print("serving until interrupted (Ctrl-C)", flush=True)
         while viewer.server is not None and viewer.server.alive:
             time.sleep(0.2)
         print("dualkin view: error: the meshcat server stopped unexpectedly"
@@ -234,8 +237,6 @@ def run(args) -> int:
         if not serve:
             vw.close()
             return 0
-        print(f"viewer: {vw.url}", flush=True)
-        print("serving until interrupted (Ctrl-C)", flush=True)
     except BaseException:
         vw.close()
         raise
