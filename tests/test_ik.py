@@ -93,6 +93,20 @@ def test_restart_seeds_are_within_limits_and_leave_the_bound_a_failure_ended_at(
     assert np.any(others > 0.5 * (cs.lower_q[[0, 1, 3]] + cs.upper_q[[0, 1, 3]]), axis=0).all()
 
 
+def test_bounce_moves_only_the_coordinates_at_their_limits():
+    robot, dm, _ = setup("panda")
+    cs = ConfigurationSpace(dm)
+    q = dualkin.robots.random_configurations(robot.model, 4, rng=5)
+    q[0, 3], q[1, 5] = cs.lower_q[3], cs.upper_q[5]
+    assert np.array_equal(np.flatnonzero(cs.at_bounds(q).any(axis=1)), [0, 1])
+    out = cs.bounce(q, 0.75)
+    span = cs.upper_q - cs.lower_q
+    assert out[0, 3] == pytest.approx(cs.lower_q[3] + 0.75 * span[3])
+    assert out[1, 5] == pytest.approx(cs.upper_q[5] - 0.75 * span[5])
+    moved = out != q
+    assert moved.sum() == 2 and within_limits(robot.model, out).all()
+
+
 # --- the residual's Jacobian ----------------------------------------------------------------------
 @pytest.mark.parametrize("mode", ["pose", "position", "orientation"])
 @pytest.mark.parametrize("name", ["panda", "ur5"])

@@ -158,6 +158,24 @@ class ConfigurationSpace:
 
         return random_configurations(self.dm.model, n, rng=rng)
 
+    def at_bounds(self, q: np.ndarray) -> np.ndarray:
+        """``(N, nq)`` bool: the limited coordinates of q that sit at their lower or upper limit
+        (within 1e-9 of their range)."""
+        fin = np.isfinite(self.lower_q) & np.isfinite(self.upper_q)
+        lo, hi = np.where(fin, self.lower_q, 0.0), np.where(fin, self.upper_q, 0.0)
+        tiny = 1e-9 * (hi - lo)
+        return fin & ((q - lo <= tiny) | (hi - q <= tiny))
+
+    def bounce(self, q: np.ndarray, fraction: float) -> np.ndarray:
+        """q with every coordinate at a bound moved to ``fraction`` of its range away from that
+        bound (lower + fraction·(upper − lower) from the lower limit, upper − fraction·(…) from
+        the upper); the others unchanged. Deterministic: no new random numbers."""
+        fin = np.isfinite(self.lower_q) & np.isfinite(self.upper_q)
+        lo, hi = np.where(fin, self.lower_q, 0.0), np.where(fin, self.upper_q, 0.0)
+        tiny = 1e-9 * (hi - lo)
+        q = np.where(fin & (q - lo <= tiny), lo + fraction * (hi - lo), q)
+        return np.where(fin & (hi - q <= tiny), hi - fraction * (hi - lo), q)
+
     def restart(self, failed: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """New random seeds ``(N, nq)`` within the limits after the attempts that ended at
         ``failed`` ``(N, nq)``: uniform as :meth:`random`, except that a coordinate the failed

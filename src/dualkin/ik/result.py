@@ -19,7 +19,10 @@ class IKResult:
         success: ``(N,)`` bool, ``error ≤ tol`` and q within the limits.
         iterations: ``(N,)`` int, steps taken (one forward kinematics each), summed over
             the attempts.
-        attempts: ``(N,)`` int, 1 + the restarts this target used.
+        attempts: ``(N,)`` int, 1 + the restarts (new random seeds) this target used.
+        bounces: ``(N,)`` int, how often an attempt of this target stalled with coordinates
+            at their limits and moved them off (deterministic, inside the attempt's
+            iterations; docs/ik.md §4).
         error: ``(N,)`` the error of q by the dual forward kinematics: for ``mode="pose"``
             max(position error in m, rotation angle in rad), for ``"position"`` the
             position error, for ``"orientation"`` the angle.
@@ -35,6 +38,7 @@ class IKResult:
     success: np.ndarray
     iterations: np.ndarray
     attempts: np.ndarray
+    bounces: np.ndarray
     error: np.ndarray
     position_error: np.ndarray
     rotation_error: np.ndarray

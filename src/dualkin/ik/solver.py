@@ -2,9 +2,11 @@
 
 The loop runs over iterations, never over targets: every iteration is one batched forward
 kinematics (with the frame's LOCAL Jacobian) of the targets still running, one batched
-Cayley-n conversion, and one batched m × m solve (:mod:`dualkin.ik.step`); targets leave
-the active set when they converge, when their attempt stalls, or when it runs out of
-iterations, and failed ones restart from a new seed.
+Cayley-n conversion, and one batched m × m solve (:mod:`dualkin.ik.step`). A target leaves
+the active set when it converges or has used its attempts. An attempt that stalls at joint
+limits bounces off them (:meth:`ConfigurationSpace.bounce`) and goes on; one that stalls
+elsewhere, finds no descent step or runs out of iterations ends, and the target restarts at
+once from a new random seed, in the same batch as the others (docs/ik.md §4).
 """
 
 from __future__ import annotations
@@ -34,6 +36,10 @@ LAMBDA_MIN = 1e-12
 STALL_WINDOW = 12
 STALL_RATIO = 0.5
 STALL_ERROR = 1e-5
+#: an attempt that stalls with coordinates at their limits and at least BOUNCE_ROOM steps left
+#: moves those coordinates BOUNCE_FRACTION of their range away from the limit and goes on
+BOUNCE_FRACTION = 0.75
+BOUNCE_ROOM = 12
 
 
 def _int(value, name: str, low: int) -> int:
@@ -132,6 +138,7 @@ class _State:
         self.step = np.zeros(N, dtype=np.int64)  # steps in the current attempt
         self.iterations = np.zeros(N, dtype=np.int64)
         self.attempts = np.zeros(N, dtype=np.int64)
+        self.bounces = np.zeros(N, dtype=np.int64)
         self.best_q = q.copy()
         self.best_err = np.full(N, np.inf)
 
@@ -146,6 +153,14 @@ class _State:
         self.step[idx] = 0
         self.attempts[idx] += 1
         self.keep_best(idx)
+
+    def resume(self, prob: _Problem, idx: np.ndarray, q: np.ndarray) -> None:
+        """Continue the attempts of targets ``idx`` from q (a bounce), keeping their step count."""
+        steps = self.step[idx].copy()
+        self.start(prob, idx, q)
+        self.attempts[idx] -= 1
+        self.step[idx] = steps
+        self.bounces[idx] += 1
 
     def keep_best(self, idx: np.ndarray) -> None:
         better = idx[self.err[idx] < self.best_err[idx]]
@@ -203,6 +218,14 @@ def _run(prob: _Problem, cs: ConfigurationSpace, st: _State, tol: float, max_ite
             st.err[act] > STALL_ERROR)
         ended |= ~done & stalled
         st.window[act[check]] = st.cost[act[check]]
+        # a stall at joint limits with steps left bounces off them (cs.bounce) and goes on
+        bounce = ended & stalled & (st.step[act] <= max_iterations - BOUNCE_ROOM)
+        if bounce.any():
+            bounce[bounce] = cs.at_bounds(st.q[act[bounce]]).any(axis=1)
+            bb = act[bounce]
+            if bb.size:
+                st.resume(prob, bb, cs.bounce(st.q[bb], BOUNCE_FRACTION))
+                ended &= ~bounce
         left = st.attempts[act] <= restarts
         again = act[ended & left]
         act = act[~done & (~ended | left)]
@@ -274,5 +297,6 @@ def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
     dr, ds, e, err, _, _ = prob.evaluate(best_q, np.arange(N), jacobian=False)
     pos, ang = res_.pose_errors(dr, ds)
     return IKResult(q=best_q, success=(err <= tol) & cs.within_limits(best_q),
-                    iterations=st.iterations, attempts=st.attempts, error=err, position_error=pos,
+                    iterations=st.iterations, attempts=st.attempts, bounces=st.bounces,
+                    error=err, position_error=pos,
                     rotation_error=ang, residual=e, frame=f, n=n, mode=mode, tol=float(tol))
