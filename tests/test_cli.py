@@ -186,3 +186,33 @@ def test_python_dash_m_entry_point():
     assert proc.returncode == 0, proc.stderr
     assert "robot 'ur5'" in proc.stdout and "(neutral)" in proc.stdout
     assert np.isfinite(max(differences(proc.stdout).values()))
+
+
+def test_fk_shows_ill_conditioned_branches_in_its_table(capsys, monkeypatch):
+    """A shadow branch that warns (IllConditionedBranchWarning) is marked in the table with
+    its κ and expected miss, left out of the Pinocchio comparison, and nothing goes to
+    stderr; panda's default pose prints no warning at all."""
+    import warnings
+
+    import dualkin.cayley as cay
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        code, out, err = run(capsys, "fk", "panda")
+    assert code == 0 and err == "", err
+
+    real = cay.cayley_inverse
+
+    def flagged(q, n, branch=0, **kw):
+        v = real(q, n, branch, **kw)
+        if branch == 2:
+            warnings.warn(cay.IllConditionedBranchWarning("test", 3.0e9, 7.0e-7, (), 2, n),
+                          stacklevel=2)
+        return v
+
+    monkeypatch.setattr(cay, "cayley_inverse", flagged)
+    code, out, err = run(capsys, "fk", "ur5", "--n", "3")
+    assert code == 0 and err == "", err
+    assert re.search(r"k = 2: .*\n\s+ill-conditioned: κ = 3\.0e\+09, cay\(v_2\) misses the pose"
+                     r" by ≈ 7\.0e-07 m", out), out
+    assert "well-conditioned branches" in out

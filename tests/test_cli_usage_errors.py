@@ -93,6 +93,9 @@ SWEEP = [
     ("view", ["--fps", "0", "--html", "{html}"], "--fps"),
     ("view", ["--fps", "nan", "--html", "{html}"], "--fps"),
     ("view", ["--seed", "-1", "--html", "{html}"], "--seed"),
+    ("view", ["--camera", "1", "2", "--html", "{html}"], "--camera"),
+    ("view", ["--camera", "1", "x", "2", "--html", "{html}"], "--camera"),
+    ("view", ["--camera", "1", "1", "1", "1", "1", "1", "--html", "{html}"], "--camera"),
     # unwritable output paths: a missing directory, a directory, a file system that refuses
     ("validate", ["--json", f"{NO_DIR}/x.json"], "--json"),
     ("validate", ["--json", A_DIR], "--json"),

@@ -914,7 +914,7 @@ def test_cli_view_in_process(tmp_path, capsys):
         (["view", "panda", "--png", str(tmp_path / "x.png"), "--chromium", "/no/chromium"],
          "install the Debian package 'chromium'"),
         (["view", "planar", "--q", "1", "2", "--html", str(html)], "needs 6 numbers"),
-        (["view", "panda", "--n", "1", "--html", str(html)], "--n must be"),
+        (["view", "panda", "--n", "1", "--html", str(html)], "argument --n:"),
         (["view", "planar", "--trajectory", str(tmp_path / "none.npy"), "--html", str(html)],
          "cannot read"),
     ]

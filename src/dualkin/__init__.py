@@ -12,7 +12,14 @@ vector ω + εv (angular + ε·linear). See README.md and docs/conventions.md.
 
 from . import cayley  # callable package: dk.cayley(v, n) = cay_{n/2}(v), Eq. 46/50
 from .algebra import DualNumber, DualTensor, DualVector, functions
-from .cayley import Cayley, Euler, Parameterization, cayley_inverse, cayley_tensor
+from .cayley import (
+    Cayley,
+    Euler,
+    IllConditionedBranchWarning,
+    Parameterization,
+    cayley_inverse,
+    cayley_tensor,
+)
 from .kinematics import dcay, dcay_inv, dexp, dexp_inv  # Eq. 82/84/88/89, spatial convention
 from .quaternion import (
     DualQuaternion,
@@ -33,6 +40,7 @@ __all__ = [
     "cayley",
     "cayley_tensor",
     "cayley_inverse",
+    "IllConditionedBranchWarning",
     "Parameterization",
     "Cayley",
     "Euler",

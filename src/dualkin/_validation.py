@@ -2,14 +2,19 @@
 
 Every public entry point converts its array arguments with :func:`as_float_array`,
 which raises a ``ValueError`` that names the argument, the expected trailing shape
-and what actually came, and rejects non-finite values.
+and what actually came, and rejects non-finite values. :func:`check_output_path` is the
+one check of a file to be written (the CLI's options and ``dualkin.viz.view``), made before
+any work starts.
 """
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 
-__all__ = ["as_float_array", "check_finite", "shape_text"]
+__all__ = ["as_float_array", "check_finite", "check_output_path", "shape_text"]
 
 
 def shape_text(shape: tuple[int, ...]) -> str:
@@ -62,3 +67,30 @@ def as_float_array(
     if finite:
         check_finite(array, name)
     return array
+
+
+def check_output_path(path, what: str = "output") -> Path:
+    """``Path(path)`` if a file can be written there, else ``OSError`` saying why (a missing
+    directory, a directory as target, no permission, a read-only file system). Nothing is
+    left behind: a file created to probe the directory is removed at once."""
+    p = Path(path)
+    if str(path) == "":
+        raise OSError(f"cannot write the {what} file: the path is empty")
+    if p.is_dir():
+        raise OSError(f"cannot write the {what} file {p}: it is a directory")
+    parent = p.absolute().parent
+    if not parent.is_dir():
+        raise OSError(f"cannot write the {what} file {p}: directory {parent} does not exist")
+    existed = p.exists()
+    if existed and not p.is_file():  # /dev/stdout, a FIFO: opening it could block
+        if not os.access(p, os.W_OK):
+            raise OSError(f"cannot write the {what} file {p}: permission denied")
+        return p
+    try:  # the real test (os.access says yes to root on a read-only directory)
+        fd = os.open(p, os.O_WRONLY | os.O_APPEND | os.O_CREAT)
+    except OSError as exc:
+        raise OSError(f"cannot write the {what} file {p}: {exc.strerror}") from None
+    os.close(fd)
+    if not existed:
+        os.unlink(p)
+    return p

@@ -29,10 +29,11 @@ from __future__ import annotations
 import argparse
 import importlib
 import math
-import os
 import pkgutil
 from pathlib import Path
 from types import ModuleType
+
+from .._validation import check_output_path
 
 __all__ = ["LIST_ROBOTS", "check_output_path", "check_robot_name", "discover", "frame_index",
            "integer", "load_robot", "number", "numbers", "output_file"]
@@ -104,33 +105,6 @@ def number(positive: bool = False):
 
     parse.__name__ = "number"
     return parse
-
-
-def check_output_path(path, what: str = "output") -> Path:
-    """``Path(path)`` if a file can be written there, else ``OSError`` saying why (a missing
-    directory, a directory as target, no permission, a read-only file system). Nothing is
-    left behind: a file created to probe the directory is removed at once."""
-    p = Path(path)
-    if str(path) == "":
-        raise OSError(f"cannot write the {what} file: the path is empty")
-    if p.is_dir():
-        raise OSError(f"cannot write the {what} file {p}: it is a directory")
-    parent = p.absolute().parent
-    if not parent.is_dir():
-        raise OSError(f"cannot write the {what} file {p}: directory {parent} does not exist")
-    existed = p.exists()
-    if existed and not p.is_file():  # /dev/stdout, a FIFO: opening it could block
-        if not os.access(p, os.W_OK):
-            raise OSError(f"cannot write the {what} file {p}: permission denied")
-        return p
-    try:  # the real test (os.access says yes to root on a read-only directory)
-        fd = os.open(p, os.O_WRONLY | os.O_APPEND | os.O_CREAT)
-    except OSError as exc:
-        raise OSError(f"cannot write the {what} file {p}: {exc.strerror}") from None
-    os.close(fd)
-    if not existed:
-        os.unlink(p)
-    return p
 
 
 def output_file(what: str):

@@ -73,7 +73,7 @@ def run(args) -> int:
         pinocchio_exp6,
         pinocchio_frame_reference,
     )
-    from ..cayley import cayley_inverse, cayley_margin
+    from ..cayley import IllConditionedBranchWarning, cayley_inverse, cayley_margin
     from ..cli import UsageError
     from ..robots import random_configurations, random_velocities
     from . import frame_index, load_robot
@@ -175,7 +175,9 @@ def run(args) -> int:
     cay_err = 0.0
     for k in range(n):
         try:
-            vk = cayley_inverse(pose, n, k)
+            with warnings.catch_warnings(record=True) as ill:
+                warnings.simplefilter("always", IllConditionedBranchWarning)
+                vk = cayley_inverse(pose, n, k)
         except Exception as exc:  # noqa: BLE001 - a singular branch is reported, not fatal
             out.append(f"  k = {k}: singular ({type(exc).__name__}: {exc})")
             continue
@@ -185,13 +187,17 @@ def run(args) -> int:
                 f"  k = {k}: singular here (α + 2kπ = {n}π: the coordinates are at infinity)"
             )
             continue
-        H = dk.cayley(vk, n).matrix()
-        e = float(np.max(np.abs(H - H_pin)))
-        cay_err = max(cay_err, e)
         mark = "   ← branch='auto'" if k == auto else ""
         out.append(
             f"  k = {k}: {arr(vk.real, 10)} + ε {arr(vk.dual, 10)}  margin {margin:.3f} rad{mark}"
         )
+        if ill:
+            w = ill[-1].message
+            out.append(f"         ill-conditioned: κ = {w.condition:.1e}, cay(v_{k}) misses the"
+                       f" pose by ≈ {w.position_error:.1e} m (docs/maths.md §3.10)")
+            continue
+        H = dk.cayley(vk, n).matrix()
+        cay_err = max(cay_err, float(np.max(np.abs(H - H_pin))))
     out.append("")
     diffs = []
     diffs.append(("dual quaternion → SE3   vs  data.oMf", np.abs(pose.homogeneous() - H_pin).max()))
@@ -200,7 +206,7 @@ def run(args) -> int:
     )
     H_screw = pinocchio_exp6(pose.euler_vector())
     diffs.append(("screw: exp6(α u + ε(d u + α u⁰)) vs oMf", np.abs(H_screw - H_pin).max()))
-    diffs.append((f"Cayley-{n}: cay(v_k), regular branches, vs oMf", cay_err))
+    diffs.append((f"Cayley-{n}: cay(v_k), well-conditioned branches, vs oMf", cay_err))
     out.append("Difference to Pinocchio (max abs)")
     for label, e in diffs:
         out.append(f"  {label:<46} {e:.1e}")

@@ -26,6 +26,7 @@ examples:
   dualkin view panda --animate --n 90 --html panda.html
   dualkin view ur5 --q random --png ur5.png --width 640 --height 480
   dualkin view panda --trajectory traj.npy --cayley 2 --open
+  dualkin view talos --png talos.png --camera 3 -2 1.5 0 0 0.9
 """
 
 
@@ -71,6 +72,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--port", type=integer(1, 65535), default=None,
                    help="first HTTP port to try for the live viewer (default 7000; the next"
                    " free one is taken)")
+    p.add_argument("--camera", nargs="+", type=number(), metavar="X",
+                   help="camera position x y z (looking at the framed robot's centre) or"
+                   " position and target x y z tx ty tz, in metres, world frame (default: framed"
+                   " on the robot's bounding box over every key frame, from above the ground)")
     p.add_argument("--chromium", metavar="PATH",
                    help="Chromium executable for --png (default $DUALKIN_CHROMIUM or"
                    " /usr/bin/chromium)")
@@ -178,6 +183,10 @@ def _overlay_summary(vw) -> str:
     return ", ".join(parts)
 
 
+def _xyz(p) -> str:
+    return "(" + ", ".join(f"{x:.3g}" for x in p) + ")"
+
+
 def run(args) -> int:
     import sys
 
@@ -209,6 +218,13 @@ def run(args) -> int:
                          "--v")
     frame = None if args.frame is None else \
         frame_index(args.frame, [f.name for f in robot.model.frames], robot.name)
+    camera = args.camera
+    if camera is not None:
+        if len(camera) not in (3, 6):
+            raise UsageError(f"expected 3 numbers (a position) or 6 (a position and a target),"
+                             f" got {len(camera)}", "--camera")
+        if len(camera) == 6 and camera[:3] == camera[3:]:
+            raise UsageError("the position and the target must differ", "--camera")
 
     from ..viz import ServerError, view
 
@@ -217,7 +233,7 @@ def run(args) -> int:
                   amplitude=args.amplitude, frame=frame, cayley=args.cayley,
                   substeps=args.substeps, ghost=not args.no_ghost, html=args.html,
                   png=args.png, width=args.width, height=args.height, live=serve,
-                  open=args.open, port=args.port, chromium=chromium)
+                  open=args.open, port=args.port, chromium=chromium, camera=camera)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     except (RenderError, ServerError, OSError) as exc:
@@ -229,6 +245,9 @@ def run(args) -> int:
         for line in scene.summary()[1:]:
             print(f"  {line}")
         print(f"  overlays: {_overlay_summary(vw)}")
+        cam = vw.camera
+        print(f"  camera: at {_xyz(cam.position)} looking at {_xyz(cam.target)}"
+              + (" (framed on the robot)" if camera is None else ""))
         if args.html is not None:
             print(f"wrote {args.html} (self-contained HTML"
                   + (f", animation of {scene.n_frames} key frames)" if scene.animated else ")"))

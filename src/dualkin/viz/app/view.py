@@ -12,32 +12,15 @@ distance where the robot fills the picture, over a ground grid sized to end insi
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 import numpy as np
 
+from ..._validation import check_output_path
 from ..scene.camera import Camera
 from ..scene.viewer import Viewer
 from .draw import draw_dual_geometry
 from .dual_geometry import DEFAULT_SWITCH_MARGIN, compute_dual_geometry
 
-__all__ = ["check_output_path", "view"]
-
-
-def check_output_path(path, what: str = "output") -> Path:
-    """``Path(path)`` if a file can be written there, else ``OSError`` naming it (checked
-    before any work is done: a missing or read-only directory, or a directory as target)."""
-    p = Path(path)
-    parent = p.resolve().parent
-    if p.is_dir():
-        raise OSError(f"cannot write the {what} file {p}: it is a directory")
-    if not parent.is_dir():
-        raise OSError(f"cannot write the {what} file {p}: directory {parent} does not exist")
-    if not os.access(parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
-        raise OSError(f"cannot write the {what} file {p}: permission denied")
-    return p
-
+__all__ = ["view"]
 
 
 def _camera(camera) -> Camera | None:
