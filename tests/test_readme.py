@@ -15,7 +15,8 @@ def test_readme_python_blocks_run(tmp_path):
     assert len(blocks) >= 2
     script = tmp_path / "readme.py"
     script.write_text("\n\n".join(blocks))
-    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300,
+                         cwd=tmp_path)
     assert out.returncode == 0, out.stderr
 
 
