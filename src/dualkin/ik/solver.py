@@ -56,9 +56,16 @@ def _frame(dm, frame) -> int:
     return dm.frame_id(frame)
 
 
+#: the default weights of the residual rows [e⁰; e]: translation rows 3 per metre, rotation
+#: rows 1 (a 1 cm position error weighs as a 0.03 rad rotation error); measured on panda,
+#: ur5 and talos_arm (benchmarks/ik.py), where they lower the failures of 1 … 5 restarts by
+#: 10–30 % against equal weights
+DEFAULT_WEIGHTS = (3.0, 3.0, 3.0, 1.0, 1.0, 1.0)
+
+
 def _weights(weights) -> np.ndarray:
     if weights is None:
-        return np.ones(6)
+        return np.array(DEFAULT_WEIGHTS)
     w = np.asarray(weights, dtype=np.float64)
     if w.ndim == 0:
         w = np.full(6, float(w))
@@ -260,8 +267,9 @@ def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
             random seed within the limits.
         joint_limits: enforce ``model.lowerPositionLimit`` / ``upperPositionLimit``.
         mode: ``"pose"``, ``"position"`` (the frame origin only) or ``"orientation"``.
-        weights: None or 6 positive weights of the residual rows [e⁰; e] (3 translation-
-            like rows, then 3 rotation rows), e.g. to trade metres against radians.
+        weights: 6 positive weights of the residual rows [e⁰; e] (3 translation-like rows,
+            in 1/m, then 3 rotation rows), or one for all; None: :data:`DEFAULT_WEIGHTS`
+            (3, 3, 3, 1, 1, 1). They shape the path, not the success test (``tol``).
         seed: int or ``numpy.random.Generator`` for the random seeds.
         backend: the forward-kinematics backend (``"auto"``, ``"numba"``, ``"numpy"``).
 
