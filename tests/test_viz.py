@@ -29,8 +29,9 @@ pin = pytest.importorskip("pinocchio")
 erd = pytest.importorskip("example_robot_data")
 
 from dualkin import viz  # noqa: E402
+from dualkin.bridge import trajectory  # noqa: E402
 from dualkin.robots import load  # noqa: E402
-from dualkin.viz.app import dual_geometry, trajectory  # noqa: E402
+from dualkin.viz.app import dual_geometry  # noqa: E402
 from dualkin.viz.scene import geometry as G  # noqa: E402
 from dualkin.viz.scene import overlays, protocol  # noqa: E402
 from dualkin.viz.scene import robot as vrobot  # noqa: E402
@@ -420,7 +421,7 @@ def test_ghost_robot_is_translucent_geometry_only(viewer, fake, panda, panda_fk)
 
 def test_animation_keyframes_read_back(viewer, fake, panda, panda_fk):
     T = 7
-    Q = viz.SmoothSweep(panda.model, n=T).configurations
+    Q = trajectory.SmoothSweep(panda.model, n=T).configurations
     oMi = panda_fk(Q)
     robot = viewer.add_robot(panda.model, panda.visual_model)
     ghost = viewer.add_robot(panda.model, panda.visual_model, name="ghost", opacity=0.3)
@@ -502,7 +503,7 @@ def test_render_png_without_chromium_names_the_package(tmp_path):
 
 def test_sweep_respects_limits_and_frames(panda, panda_fk):
     model = panda.model
-    Q = viz.SmoothSweep(model, n=12, amplitude=2.0).configurations
+    Q = trajectory.SmoothSweep(model, n=12, amplitude=2.0).configurations
     assert Q.shape == (12, model.nq)
     assert np.all(Q >= model.lowerPositionLimit) and np.all(Q <= model.upperPositionLimit)
     assert np.all(np.ptp(Q, axis=0) > 0)                       # every joint moves
@@ -528,8 +529,8 @@ def fd_velocity(model, traj, t, h=1e-5):
 @pytest.mark.parametrize("name", ["panda", "floating", "all_joints"])
 def test_trajectories_velocity_is_the_derivative(name):
     model = load(name, geometry=False).model
-    sweep = viz.SmoothSweep(model, n=16, fps=8, amplitude=0.7)
-    keys = viz.KeyframeTrajectory(model, sweep.configurations[::3], fps=4)
+    sweep = trajectory.SmoothSweep(model, n=16, fps=8, amplitude=0.7)
+    keys = trajectory.KeyframeTrajectory(model, sweep.configurations[::3], fps=4)
     for traj in (sweep, keys):
         # away from the knots (the spline is C1, not C2, there)
         t = traj.times[:-1] + 0.37 / traj.fps
@@ -547,17 +548,17 @@ def test_trajectories_velocity_is_the_derivative(name):
 def test_trajectory_input_errors(panda):
     model = panda.model
     with pytest.raises(ValueError, match=r"\(K, nq = 9\)"):
-        viz.KeyframeTrajectory(model, np.zeros((4, 3)))
+        trajectory.KeyframeTrajectory(model, np.zeros((4, 3)))
     with pytest.raises(ValueError, match="at least 2"):
-        viz.KeyframeTrajectory(model, np.zeros((1, 9)))
+        trajectory.KeyframeTrajectory(model, np.zeros((1, 9)))
     with pytest.raises(ValueError, match="NaN"):
-        viz.KeyframeTrajectory(model, np.full((3, 9), np.nan))
+        trajectory.KeyframeTrajectory(model, np.full((3, 9), np.nan))
     with pytest.raises(ValueError, match="fps"):
-        viz.SmoothSweep(model, fps=0)
+        trajectory.SmoothSweep(model, fps=0)
     with pytest.raises(ValueError, match="times must lie"):
-        viz.SmoothSweep(model, n=4).q(10.0)
-    assert isinstance(trajectory.as_trajectory(model, np.zeros((3, 9))), viz.KeyframeTrajectory)
-    assert isinstance(trajectory.as_trajectory(model, None), viz.SmoothSweep)
+        trajectory.SmoothSweep(model, n=4).q(10.0)
+    assert isinstance(trajectory.as_trajectory(model, np.zeros((3, 9))), trajectory.KeyframeTrajectory)
+    assert isinstance(trajectory.as_trajectory(model, None), trajectory.SmoothSweep)
 
 
 # --- the dual scene against Pinocchio --------------------------------------------------------------
@@ -922,7 +923,7 @@ def test_cli_view_in_process(tmp_path, capsys):
         assert cli.main(argv) == 2, argv
         out, err = capsys.readouterr()
         assert message in err, (argv, err)
-    np.save(tmp_path / "traj.npy", viz.SmoothSweep(load("planar", geometry=False).model, n=3).configurations)
+    np.save(tmp_path / "traj.npy", trajectory.SmoothSweep(load("planar", geometry=False).model, n=3).configurations)
     assert cli.main(["view", "planar", "--trajectory", str(tmp_path / "traj.npy"), "--substeps",
                      "4", "--html", str(html)]) == 0
     assert "3 key frames" in capsys.readouterr().out

@@ -19,7 +19,8 @@ Three sub-packages, one job each:
   (batched dual FK, joint screw axes, the Mozzi–Chasles axis, the twist axis, the Cayley-n
   integration of the end-effector twist, the Pinocchio ghost) as a :class:`DualGeometry`,
   all from dualkin's public API; :func:`draw_dual_geometry` draws one; :func:`view` does
-  both, frames the robot and writes HTML/PNG; trajectories to animate.
+  both, frames the robot and writes HTML/PNG. The trajectories it animates
+  (``SmoothSweep``, ``KeyframeTrajectory``) are :mod:`dualkin.bridge.trajectory`'s.
 * :mod:`dualkin.viz.scene` — building a meshcat scene from plain numpy: the
   :class:`Viewer` (robots, overlays, animation, camera framing, ground grid),
   :class:`RobotVisual`, overlay primitives, colours and meshes.
@@ -46,7 +47,6 @@ Building blocks::
 
 from .app.draw import OVERLAY_COLORS, OVERLAYS, draw_dual_geometry
 from .app.dual_geometry import DualGeometry, JointAxis, SwitchMarker, compute_dual_geometry
-from .app.trajectory import JointTrajectory, KeyframeTrajectory, SmoothSweep
 from .app.view import view
 from .scene.camera import Camera, frame_points
 from .scene.robot import RobotVisual
@@ -63,13 +63,10 @@ __all__ = [
     "DualGeometry",
     "ExportError",
     "JointAxis",
-    "JointTrajectory",
-    "KeyframeTrajectory",
     "MeshcatServer",
     "RenderError",
     "RobotVisual",
     "ServerError",
-    "SmoothSweep",
     "SwitchMarker",
     "Viewer",
     "compute_dual_geometry",

@@ -18,7 +18,7 @@
 * animated scenes only: the end-effector pose **integrated in Cayley-n coordinates**
   (:func:`dualkin.kinematics.integrate`, RK4, form ``cayley<n>``) from its dual-FK twist
   ω(t) — the twist at every RK4 stage time comes from one batched dual FK call on the
-  trajectory's q(t), v(t) (:mod:`dualkin.viz.app.trajectory`) — with the branch labels at the
+  trajectory's q(t), v(t) (:mod:`dualkin.bridge.trajectory`) — with the branch labels at the
   key frames and the chart switches (time, position, branch before → after);
 * a **ghost**: the same joint placements from Pinocchio's ``forwardKinematics``, the
   independent cross-check (``errors["dual_fk_vs_pinocchio"]``).
@@ -29,12 +29,15 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ...algebra import DualVector
 from ..scene.geometry import screw_from_twist
-from .trajectory import JointTrajectory, SmoothSweep, as_trajectory
+
+if TYPE_CHECKING:  # (the bridge imports Pinocchio: loaded when a geometry is computed)
+    from ...bridge.trajectory import JointTrajectory
 
 __all__ = ["DEFAULT_SWITCH_MARGIN", "MAX_STEP_ANGLE", "DualGeometry", "JointAxis", "SwitchMarker",
            "auto_substeps", "compute_dual_geometry", "pinocchio_placements", "resolve_robot"]
@@ -262,8 +265,8 @@ def compute_dual_geometry(robot, q=None, *, v=None, animate: bool = False, n: in
         robot: :class:`dualkin.robots.Robot`, a name/path for :func:`dualkin.robots.load`, or
             a ``pin.Model`` with ``visual_model=``.
         q: one configuration (nq,) — a static view, or with ``animate`` the centre of the
-            default :class:`~dualkin.viz.app.trajectory.SmoothSweep`; a trajectory (K, nq) of
-            key frames (animated); or a :class:`~dualkin.viz.app.trajectory.JointTrajectory`.
+            default :class:`~dualkin.bridge.trajectory.SmoothSweep`; a trajectory (K, nq) of
+            key frames (animated); or a :class:`~dualkin.bridge.trajectory.JointTrajectory`.
             Default: the robot's first reference configuration, else neutral.
         v: velocity (nv,) of a static view (default: the default sweep's velocity at q), for
             the twist axis. Animated views take v from the trajectory.
@@ -281,6 +284,7 @@ def compute_dual_geometry(robot, q=None, *, v=None, animate: bool = False, n: in
     """
 
     from ...bridge.model import DualModel
+    from ...bridge.trajectory import JointTrajectory, SmoothSweep, as_trajectory
     from ...robots import named_configuration
 
     name, model, vmodel, cmodel, default_ee = resolve_robot(robot, visual_model,

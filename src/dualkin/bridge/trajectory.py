@@ -24,7 +24,10 @@ Two kinds:
   Valid for every Pinocchio joint type.
 
 Both use Pinocchio's configuration-space operations (``integrate``, ``difference``,
-``dIntegrate``) — not its kinematics: placements and twists come from dual FK.
+``dIntegrate``), one sample time at a time — not its kinematics: placements and twists of
+a trajectory come from dual FK. They live in the bridge (the layer that may call
+Pinocchio) so that the views, and anything else that animates or integrates a robot, take
+them from its public API.
 """
 
 from __future__ import annotations
