@@ -26,7 +26,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..cayley import fast as _cayley_fast
 from ..cayley.fast import cayley_inverse_arrays
+from ..kinematics import fast as _tangent_fast
 from ..kinematics.fast import dcay_inv_apply_arrays
 from ..quaternion import real as rq
 
@@ -48,10 +50,28 @@ def relative_pose(tr, ts, xr, xs):
     return rq.hamilton(tc, xr), rq.hamilton(tc, xs) + rq.hamilton(tsc, xr)
 
 
+def _pad(a: np.ndarray, k: int, fill: float) -> np.ndarray:
+    """``a`` with rows appended up to k rows (filled with ``fill``)."""
+    if a.shape[0] >= k:
+        return a
+    out = np.full((k,) + a.shape[1:], fill)
+    out[: a.shape[0]] = a
+    return out
+
+
 def residual(dr, ds, n: int) -> np.ndarray:
-    """``(N, 6)`` Cayley-n coordinates [e⁰; e] of D on the automatic branch (module doc)."""
+    """``(N, 6)`` Cayley-n coordinates [e⁰; e] of D on the automatic branch (module doc).
+
+    Small batches are padded with identities up to the compiled conversion's minimum batch
+    (the numpy reference it falls back to costs ≈ 0.4 ms a call, the kernel µs)."""
+    N = dr.shape[0]
+    k = _cayley_fast.MIN_BATCH
+    if N < k:
+        dr = _pad(dr, k, 0.0)
+        dr[N:, 0] = 1.0
+        ds = _pad(ds, k, 0.0)
     vr, vd = cayley_inverse_arrays(dr, ds, n, check=False)
-    return np.concatenate([vd, vr], axis=-1)
+    return np.concatenate([vd[:N], vr[:N]], axis=-1)
 
 
 def other_half_turn(e: np.ndarray) -> np.ndarray:
@@ -115,7 +135,13 @@ def residual_jacobian(e: np.ndarray, J_local: np.ndarray, n: int, mode: str,
     xd = np.swapaxes(J_local[:, :3, :], 1, 2)
     if mode == "orientation":
         xd = np.zeros_like(xd)
-    cr, cd = dcay_inv_apply_arrays(e[:, None, 3:], e[:, None, :3], xr, xd, n, True, check=False)
+    N, nv = xr.shape[:2]
+    k = -(-_tangent_fast.MIN_BATCH // max(nv, 1))  # rows for the compiled path (as residual)
+    er, ed = e[:, None, 3:], e[:, None, :3]
+    if N < k:
+        er, ed, xr, xd = (_pad(a, k, 0.0) for a in (er, ed, xr, xd))
+    cr, cd = dcay_inv_apply_arrays(er, ed, xr, xd, n, True, check=False)
+    cr, cd = cr[:N], cd[:N]
     if mode == "orientation":
         return np.swapaxes(cr, 1, 2)
     return np.concatenate([np.swapaxes(cd, 1, 2), np.swapaxes(cr, 1, 2)], axis=1)
