@@ -253,6 +253,31 @@ def test_continuous_joints_wrap():
     assert np.abs(np.linalg.norm(pairs, axis=-1) - 1.0).max() <= 1e-14
 
 
+def test_every_joint_kind_and_a_free_flyer_base():
+    """all_joints chains every Pinocchio joint kind (free-flyer, spherical, planar, helical,
+    unbounded, mimic, …): solved by the same loop, unit blocks of q unit."""
+    robot = dualkin.robots.load("all_joints", geometry=False)
+    model = robot.model
+    dm = DualModel(model, "all_joints")
+    H = targets_of(dm, robot.end_effector, dualkin.robots.random_configurations(model, 20, rng=91))
+    res = solve(dm, robot.end_effector, H, seed=92)
+    pos, ang = pinocchio_errors(model, robot.end_effector, H, res.q)
+    assert np.mean(np.maximum(pos, ang) <= IK_POSE) >= IK_TEST_SUCCESS
+    assert within_limits(model, res.q).all()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # unit blocks unit: no NonUnitConfigurationWarning
+        dm.forward_kinematics(res.q)
+
+
+def test_without_joint_limits():
+    robot, dm, frame = setup("talos_arm")
+    H = targets_of(dm, frame, dualkin.robots.random_configurations(robot.model, 20, rng=95))
+    res = solve(dm, frame, H, joint_limits=False, seed=96)
+    pos, ang = pinocchio_errors(robot.model, frame, H, res.q)
+    assert np.mean(np.maximum(pos, ang) <= IK_POSE) >= IK_TEST_SUCCESS
+    assert np.all(np.maximum(pos, ang)[res.success] <= IK_POSE)
+
+
 # --- inputs -------------------------------------------------------------------------------------
 def test_target_forms_agree():
     robot, dm, frame = setup("ur5")
