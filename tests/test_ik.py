@@ -107,6 +107,32 @@ def test_bounce_moves_only_the_coordinates_at_their_limits():
     assert moved.sum() == 2 and within_limits(robot.model, out).all()
 
 
+def test_wrist_flips_keep_the_orientation_by_pinocchio():
+    from dualkin.ik.flips import apply_flip, flipped, wrist_flips
+
+    robot, dm, frame = setup("ur5")
+    model = robot.model
+    f = dm.frame_id(frame)
+    flips = wrist_flips(dm, f, dualkin.robots.random_configurations(model, 8, rng=1))
+    assert flips == [(3, 4, 5)]  # ur5's wrist; the shoulder and elbow triples are no flips
+    q = dualkin.robots.random_configurations(model, 10, rng=2)
+    qf = apply_flip(q, flips[0])
+    data, fid = model.createData(), model.getFrameId(frame)
+    for i in range(10):
+        pin.framesForwardKinematics(model, data, q[i])
+        M = data.oMf[fid].copy()
+        pin.framesForwardKinematics(model, data, qf[i])
+        assert np.abs(data.oMf[fid].rotation - M.rotation).max() <= IK_INTEGRATE
+        assert np.linalg.norm(data.oMf[fid].translation - M.translation) > 1e-3  # moves
+    talos, dm_t, frame_t = setup("talos_arm")
+    tq = dualkin.robots.random_configurations(talos.model, 50, rng=3)
+    ft = wrist_flips(dm_t, dm_t.frame_id(frame_t), tq)
+    assert ft  # talos_arm has wrist flips too, but its tight limits allow few of them
+    out, done = flipped(ConfigurationSpace(dm_t), tq, ft, np.zeros(50, dtype=np.int64))
+    assert within_limits(talos.model, out).all()  # a flip is taken only within the limits
+    assert np.array_equal(out[~done], tq[~done])
+
+
 # --- the residual's Jacobian ----------------------------------------------------------------------
 @pytest.mark.parametrize("mode", ["pose", "position", "orientation"])
 @pytest.mark.parametrize("name", ["panda", "ur5"])

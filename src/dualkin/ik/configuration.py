@@ -131,14 +131,19 @@ class ConfigurationSpace:
             _integrate_lie(kind, q, dq, iq, iv, out)
         return out
 
-    def project(self, q: np.ndarray) -> np.ndarray:
-        """q with wrapping angles brought into their range and the others clamped (in place)."""
+    def wrap(self, q: np.ndarray) -> np.ndarray:
+        """q with the angles of wrapping revolute joints brought into their range (in place)."""
         if self.wrap_q.size:
             w = q[:, self.wrap_q]
             lo, hi = self.wrap_lower, self.wrap_upper
             out = (w < lo) | (w > hi)
             if out.any():
                 q[:, self.wrap_q] = np.where(out, lo + np.mod(w - lo, _TWO_PI), w)
+        return q
+
+    def project(self, q: np.ndarray) -> np.ndarray:
+        """q with wrapping angles brought into their range and the others clamped (in place)."""
+        self.wrap(q)
         if self._clamped_q.size:
             c = self._clamped_q
             q[:, c] = np.clip(q[:, c], self.lower_q[c], self.upper_q[c])

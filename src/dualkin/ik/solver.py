@@ -3,10 +3,12 @@
 The loop runs over iterations, never over targets: every iteration is one batched forward
 kinematics (with the frame's LOCAL Jacobian) of the targets still running, one batched
 Cayley-n conversion, and one batched m × m solve (:mod:`dualkin.ik.step`). A target leaves
-the active set when it converges or has used its attempts. An attempt that stalls at joint
-limits bounces off them (:meth:`ConfigurationSpace.bounce`) and goes on; one that stalls
-elsewhere, finds no descent step or runs out of iterations ends, and the target restarts at
-once from a new random seed, in the same batch as the others (docs/ik.md §4).
+the active set when it converges or has used its attempts. An attempt that stalls with
+steps left moves on, alternately by a bounce off the joint limits it sits at
+(:meth:`ConfigurationSpace.bounce`) and by a wrist flip that stays within the limits
+(:mod:`dualkin.ik.flips`); one that cannot, finds no descent step or runs out of
+iterations ends, and the target restarts at once from a new random seed, in the same batch
+as the others (docs/ik.md §4).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from ..cayley.polynomials import check_order
 from ..quaternion import real as rq
 from . import residual as res_
 from .configuration import ConfigurationSpace
+from .flips import flipped, wrist_flips
 from .result import IKResult
 from .step import bounded_step
 from .targets import as_targets
@@ -36,8 +39,8 @@ LAMBDA_MIN = 1e-12
 STALL_WINDOW = 12
 STALL_RATIO = 0.5
 STALL_ERROR = 1e-5
-#: an attempt that stalls with coordinates at their limits and at least BOUNCE_ROOM steps left
-#: moves those coordinates BOUNCE_FRACTION of their range away from the limit and goes on
+#: an attempt that stalls with at least BOUNCE_ROOM steps left goes on from a bounce (the
+#: coordinates at their limits move BOUNCE_FRACTION of their range away) or a wrist flip
 BOUNCE_FRACTION = 0.75
 BOUNCE_ROOM = 12
 
@@ -146,6 +149,7 @@ class _State:
         self.iterations = np.zeros(N, dtype=np.int64)
         self.attempts = np.zeros(N, dtype=np.int64)
         self.bounces = np.zeros(N, dtype=np.int64)
+        self.flips = np.zeros(N, dtype=np.int64)
         self.best_q = q.copy()
         self.best_err = np.full(N, np.inf)
 
@@ -176,7 +180,7 @@ class _State:
 
 
 def _run(prob: _Problem, cs: ConfigurationSpace, st: _State, tol: float, max_iterations: int,
-         restarts: int, rng) -> None:
+         restarts: int, rng, flips=()) -> None:
     """Iterate until every target converged or used its attempts. One loop for all attempts:
     a target whose attempt ends without success restarts at once from a new seed, in the
     same batch as the targets still iterating."""
@@ -226,13 +230,26 @@ def _run(prob: _Problem, cs: ConfigurationSpace, st: _State, tol: float, max_ite
         ended |= ~done & stalled
         st.window[act[check]] = st.cost[act[check]]
         # a stall at joint limits with steps left bounces off them (cs.bounce) and goes on
-        bounce = ended & stalled & (st.step[act] <= max_iterations - BOUNCE_ROOM)
-        if bounce.any():
-            bounce[bounce] = cs.at_bounds(st.q[act[bounce]]).any(axis=1)
-            bb = act[bounce]
-            if bb.size:
+        # a stall with steps left moves on instead of ending: alternately a bounce off the
+        # limits it sits at (cs.bounce) and a wrist flip that stays within the limits
+        move = ended & stalled & (st.step[act] <= max_iterations - BOUNCE_ROOM)
+        if move.any():
+            cand = act[move]
+            limited = cs.at_bounds(st.q[cand]).any(axis=1)
+            q_flip, can_flip = flipped(cs, st.q[cand], flips, st.flips[cand])
+            turn = (st.bounces[cand] + st.flips[cand]) % 2 == 0
+            do_bounce = limited & (turn | ~can_flip)
+            do_flip = can_flip & ~do_bounce
+            if do_bounce.any():
+                bb = cand[do_bounce]
                 st.resume(prob, bb, cs.bounce(st.q[bb], BOUNCE_FRACTION))
-                ended &= ~bounce
+            if do_flip.any():
+                ff = cand[do_flip]
+                st.resume(prob, ff, q_flip[do_flip])
+                st.bounces[ff] -= 1
+                st.flips[ff] += 1
+            move[move] = do_bounce | do_flip
+            ended &= ~move
         left = st.attempts[act] <= restarts
         again = act[ended & left]
         act = act[~done & (~ended | left)]
@@ -300,11 +317,13 @@ def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
 
     st = _State(prob, q, dm.nv)
     st.start(prob, np.arange(N), q.copy())
-    _run(prob, cs, st, float(tol), max_iterations, restarts, rng)
+    flips = wrist_flips(dm, f, cs.random(8, np.random.default_rng(0)))
+    _run(prob, cs, st, float(tol), max_iterations, restarts, rng, flips)
     best_q = st.best_q
     dr, ds, e, err, _, _ = prob.evaluate(best_q, np.arange(N), jacobian=False)
     pos, ang = res_.pose_errors(dr, ds)
     return IKResult(q=best_q, success=(err <= tol) & cs.within_limits(best_q),
                     iterations=st.iterations, attempts=st.attempts, bounces=st.bounces,
+                    flips=st.flips,
                     error=err, position_error=pos,
                     rotation_error=ang, residual=e, frame=f, n=n, mode=mode, tol=float(tol))
