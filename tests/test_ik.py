@@ -304,6 +304,32 @@ def test_without_joint_limits():
     assert np.all(np.maximum(pos, ang)[res.success] <= IK_POSE)
 
 
+def test_two_frames_at_once():
+    """panda's hand and elbow (link 4) together: both frames' poses judged by Pinocchio."""
+    robot, dm, frame = setup("panda")
+    model = robot.model
+    frames = [frame, "panda_link4"]
+    qt = dualkin.robots.random_configurations(model, 20, rng=97)
+    res_fk = dm.forward_kinematics(qt)
+    H = np.stack([res_fk.frame_placement(f).homogeneous() for f in frames], axis=1)
+    res = solve(dm, frames, H, seed=98, weights=[[3, 3, 3, 1, 1, 1], [1, 1, 1, 1, 1, 1]])
+    assert res.residual.shape == (20, 2, 6) and res.position_error.shape == (20, 2)
+    assert res.frame == tuple(dm.frame_id(f) for f in frames)
+    worst = np.zeros(20)
+    for k, f in enumerate(frames):
+        pos, ang = pinocchio_errors(model, f, H[:, k], res.q)
+        worst = np.maximum(worst, np.maximum(pos, ang))
+        assert np.abs(np.maximum(pos, ang) - np.maximum(res.position_error[:, k],
+                                                          res.rotation_error[:, k])).max() \
+            <= IK_ERROR_AGREEMENT
+    assert np.abs(res.error - worst).max() <= IK_ERROR_AGREEMENT
+    assert np.mean(worst <= IK_POSE) >= IK_TEST_SUCCESS
+    assert np.all(worst[res.success] <= IK_POSE) and within_limits(model, res.q).all()
+    one = solve(dm, [frame], H[:, :1], seed=98)  # a list of one frame: the single-frame solve
+    ref = solve(dm, frame, H[:, 0], seed=98)
+    assert np.array_equal(one.q, ref.q) and one.residual.shape == (20, 1, 6)
+
+
 # --- inputs -------------------------------------------------------------------------------------
 def test_target_forms_agree():
     robot, dm, frame = setup("ur5")
@@ -343,8 +369,16 @@ def test_bad_input_errors():
     H = targets_of(dm, frame, dualkin.robots.random_configurations(robot.model, 3, rng=81))
     with pytest.raises(KeyError, match="panda_hand_tcpp"):
         solve(dm, "panda_hand_tcpp", H)
-    with pytest.raises(ValueError, match="one frame"):
-        solve(dm, [frame, "panda_hand"], H)
+    with pytest.raises(ValueError, match="non-empty list"):
+        solve(dm, [], H)
+    with pytest.raises(ValueError, match="same frame twice"):
+        solve(dm, [frame, frame], H[:, None].repeat(2, axis=1))
+    with pytest.raises(KeyError, match="panda_handd"):
+        solve(dm, [frame, "panda_handd"], H[:, None].repeat(2, axis=1))
+    with pytest.raises(ValueError, match=r"targets for 2 frames must have shape \(N, 2, 4, 4\)"):
+        solve(dm, [frame, "panda_link4"], H)
+    with pytest.raises(ValueError, match=r"\(2, 6\)"):
+        solve(dm, [frame, "panda_link4"], H[:, None].repeat(2, axis=1), weights=np.ones((3, 6)))
     with pytest.raises(ValueError, match=r"targets must have shape \(N, 4, 4\).*\(3, 3, 4\)"):
         solve(dm, frame, H[:, :3, :])
     bad = H.copy()

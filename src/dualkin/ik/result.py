@@ -13,6 +13,9 @@ __all__ = ["IKResult"]
 class IKResult:
     """Solutions of a batch of N inverse-kinematics targets.
 
+    For K frames solved together, ``error`` is the largest over the frames, and
+    ``position_error``, ``rotation_error`` are ``(N, K)``, ``residual`` ``(N, K, 6)``.
+
     Attributes:
         q: ``(N, nq)`` the configurations (Pinocchio's layout), each the best one found for
             its target (the lowest error over all attempts), within the joint limits.
@@ -33,7 +36,8 @@ class IKResult:
         residual: ``(N, 6)`` the Cayley-n coordinates of target⁻¹·current on the automatic
             branch, rows [e⁰; e] (dual part x, y, z, then real part x, y, z: the
             [linear; angular] order of Pinocchio's Jacobians).
-        frame, n, mode, tol: the frame index and the options of the solve.
+        frame, n, mode, tol: the frame index (a tuple of K for several frames) and the
+            options of the solve.
     """
 
     q: np.ndarray
@@ -46,7 +50,7 @@ class IKResult:
     position_error: np.ndarray
     rotation_error: np.ndarray
     residual: np.ndarray
-    frame: int
+    frame: int | tuple
     n: int
     mode: str
     tol: float

@@ -22,7 +22,7 @@ from .configuration import ConfigurationSpace
 from .flips import flipped, wrist_flips
 from .result import IKResult
 from .step import bounded_step
-from .targets import as_targets
+from .targets import as_frame_targets, as_targets
 
 __all__ = ["solve"]
 
@@ -51,12 +51,17 @@ def _int(value, name: str, low: int) -> int:
     return int(value)
 
 
-def _frame(dm, frame) -> int:
+def _frames(dm, frame) -> tuple[list[int], bool]:
+    """(frame indices, single): one frame (name or index), or a non-empty list of them."""
     if isinstance(frame, (list, tuple, np.ndarray)):
-        raise ValueError(
-            "frame must be one frame (a name or an index): solving for several frames at once"
-            f" is not supported yet, got {type(frame).__name__} {list(frame)!r}")
-    return dm.frame_id(frame)
+        frames = [dm.frame_id(f) for f in frame]
+        if not frames:
+            raise ValueError("frame must be a frame (name or index) or a non-empty list of "
+                             "frames, got an empty list")
+        if len(set(frames)) != len(frames):
+            raise ValueError(f"frame lists the same frame twice: {list(frame)!r}")
+        return frames, False
+    return [dm.frame_id(frame)], True
 
 
 #: the default weights of the residual rows [e⁰; e]: translation rows 3 per metre, rotation
@@ -66,16 +71,19 @@ def _frame(dm, frame) -> int:
 DEFAULT_WEIGHTS = (3.0, 3.0, 3.0, 1.0, 1.0, 1.0)
 
 
-def _weights(weights) -> np.ndarray:
+def _weights(weights, K: int) -> np.ndarray:
+    """``(K, 6)`` weights of the residual rows [e⁰; e] of each frame."""
     if weights is None:
-        return np.array(DEFAULT_WEIGHTS)
+        return np.tile(np.array(DEFAULT_WEIGHTS), (K, 1))
     w = np.asarray(weights, dtype=np.float64)
     if w.ndim == 0:
         w = np.full(6, float(w))
-    if w.shape != (6,) or not np.isfinite(w).all() or np.any(w <= 0):
-        raise ValueError("weights must be None, a positive scalar or 6 positive finite numbers "
-                         "(rows [e⁰; e]: 3 translation-like, then 3 rotation), got "
-                         f"{np.asarray(weights).tolist()!r}")
+    if w.shape == (6,):
+        w = np.tile(w, (K, 1))
+    if w.shape != (K, 6) or not np.isfinite(w).all() or np.any(w <= 0):
+        raise ValueError("weights must be None, a positive scalar, 6 positive finite numbers "
+                         "(rows [e⁰; e]: 3 translation-like, then 3 rotation) or one such row "
+                         f"per frame ({K}, 6), got {np.asarray(weights).tolist()!r}")
     return w
 
 
@@ -92,43 +100,50 @@ def _seed_configurations(dm, cs, q0, N: int, rng) -> np.ndarray:
 
 
 class _Problem:
-    """The targets, the frame and the model evaluation shared by every attempt."""
+    """The targets, the frames and the model evaluation shared by every attempt."""
 
-    def __init__(self, dm, f: int, tr, ts, n: int, mode: str, w: np.ndarray, backend: str):
-        self.dm, self.f, self.n, self.mode, self.backend = dm, f, n, mode, backend
+    def __init__(self, dm, frames, tr, ts, n: int, mode: str, w: np.ndarray, backend: str):
+        # tr, ts (N, K, 4): the targets of the K frames; w (K, 6)
+        self.dm, self.frames, self.n, self.mode, self.backend = dm, frames, n, mode, backend
         self.tr, self.ts = tr, ts
-        self.joint = int(dm.frames_parent_joint[f])
-        P = dm.frames_placement[f]
-        self.pr, self.ps = P[:4], P[4:]
+        self.joints = [int(dm.frames_parent_joint[f]) for f in frames]
+        self.placements = [(dm.frames_placement[f][:4], dm.frames_placement[f][4:])
+                           for f in frames]
         self.rows = res_.rows(mode)
-        self.w = w[self.rows]
+        self.w = w[:, self.rows]
+        self.m = len(frames) * (self.rows.stop - self.rows.start)
         self.data = dm.create_data(tr.shape[0], velocities=False)
 
-    def frame_pose(self, q):
-        """(result, (r, s) ``(k, 4)`` of the frame's world placement) at q ``(k, nq)``."""
-        out = self.dm.forward_kinematics(q, data=self.data, backend=self.backend)
-        X = out.joint_placement(self.joint)
-        xr = rq.hamilton(X.real, self.pr)
-        xs = rq.hamilton(X.real, self.ps) + rq.hamilton(X.dual, self.pr)
-        return out, xr, xs
-
     def evaluate(self, q, idx, jacobian: bool = True, other_axis: bool = False):
-        """At q ``(k, nq)`` for targets ``idx``: (D r, D s, residual (k, 6), error (k,),
-        weighted residual (k, m), weighted Jacobian (k, m, nv) or None). ``other_axis``:
-        the residual of a half-turn read with the opposite axis
-        (:func:`dualkin.ik.residual.other_half_turn`)."""
-        out, xr, xs = self.frame_pose(q)
-        dr, ds = res_.relative_pose(self.tr[idx], self.ts[idx], xr, xs)
-        e = res_.residual(dr, ds, self.n)
-        if other_axis:
-            e = res_.other_half_turn(e)
-        err = res_.mode_error(dr, ds, self.mode)
-        r = res_.mode_residual(e, dr, ds, self.n, self.mode) * self.w
-        A = None
-        if jacobian:
-            J = out.frame_jacobian(self.f, "local")
-            A = res_.residual_jacobian(e, J, self.n, self.mode, dr) * self.w[:, None]
-        return dr, ds, e, err, r, A
+        """At q ``(k, nq)`` for targets ``idx``: (D r, D s ``(k, K, 4)``, residual
+        ``(k, K, 6)``, error ``(k,)`` (the largest over the frames), weighted residual
+        ``(k, m)``, weighted Jacobian ``(k, m, nv)`` or None), the frames' rows stacked.
+        ``other_axis``: the residuals of frames at a half-turn exactly are read with the
+        opposite axis (:func:`dualkin.ik.residual.other_half_turn`)."""
+        out = self.dm.forward_kinematics(q, data=self.data, backend=self.backend)
+        drs, dss, es, errs, rs, As = [], [], [], [], [], []
+        for k, (f, joint, (pr, ps)) in enumerate(zip(self.frames, self.joints, self.placements)):
+            X = out.joint_placement(joint)
+            xr = rq.hamilton(X.real, pr)
+            xs = rq.hamilton(X.real, ps) + rq.hamilton(X.dual, pr)
+            dr, ds = res_.relative_pose(self.tr[idx, k], self.ts[idx, k], xr, xs)
+            e = res_.residual(dr, ds, self.n)
+            if other_axis:
+                e = np.where((dr[:, 0] == 0.0)[:, None], res_.other_half_turn(e), e)
+            drs.append(dr)
+            dss.append(ds)
+            es.append(e)
+            errs.append(res_.mode_error(dr, ds, self.mode))
+            rs.append(res_.mode_residual(e, dr, ds, self.n, self.mode) * self.w[k])
+            if jacobian:
+                J = out.frame_jacobian(f, "local")
+                As.append(res_.residual_jacobian(e, J, self.n, self.mode, dr)
+                          * self.w[k][:, None])
+        one = len(self.frames) == 1
+        err = errs[0] if one else np.max(np.stack(errs, axis=1), axis=1)
+        r = rs[0] if one else np.concatenate(rs, axis=1)
+        A = None if not jacobian else (As[0] if one else np.concatenate(As, axis=1))
+        return (np.stack(drs, axis=1), np.stack(dss, axis=1), np.stack(es, axis=1), err, r, A)
 
 
 class _State:
@@ -136,7 +151,7 @@ class _State:
 
     def __init__(self, prob: _Problem, q: np.ndarray, nv: int):
         N = q.shape[0]
-        m = prob.rows.stop - prob.rows.start
+        m = prob.m
         self.q = q
         self.r = np.zeros((N, m))
         self.A = np.zeros((N, m, nv))
@@ -157,7 +172,7 @@ class _State:
         """Begin a new attempt for targets ``idx`` from the seeds q ``(k, nq)``."""
         dr, _, _, err, r, A = prob.evaluate(q, idx)
         self.q[idx], self.r[idx], self.A[idx], self.err[idx] = q, r, A, err
-        self.half_turn[idx] = (dr[:, 0] == 0.0) & (prob.mode != "position")
+        self.half_turn[idx] = (dr[:, :, 0] == 0.0).any(axis=1) & (prob.mode != "position")
         self.cost[idx] = np.einsum("ki,ki->k", r, r)
         self.window[idx] = self.cost[idx]
         self.mu[idx] = MU_INIT
@@ -216,7 +231,7 @@ def _run(prob: _Problem, cs: ConfigurationSpace, st: _State, tol: float, max_ite
         good = act[ok]
         st.q[good], st.r[good], st.A[good] = qc[ok], r_c[ok], A_c[ok]
         st.cost[good], st.err[good] = cost_c[ok], err_c[ok]
-        st.half_turn[good] = (dr_c[ok, 0] == 0.0) & (prob.mode != "position")
+        st.half_turn[good] = (dr_c[ok, :, 0] == 0.0).any(axis=1) & (prob.mode != "position")
         st.mu[act] = np.where(ok, np.maximum(st.mu[act] / MU_DOWN, MU_MIN),
                               np.minimum(st.mu[act] * MU_UP, MU_MAX))
         st.keep_best(good)
@@ -261,7 +276,8 @@ def _run(prob: _Problem, cs: ConfigurationSpace, st: _State, tol: float, max_ite
 def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
           max_iterations: int = 100, restarts: int = 5, joint_limits: bool = True,
           mode: str = "pose", weights=None, seed=0, backend: str = "auto") -> IKResult:
-    """Inverse kinematics of one frame for N targets at once, in Cayley-n coordinates.
+    """Inverse kinematics of one frame (or several) for N targets at once, in Cayley-n
+    coordinates.
 
     Each step is a bound-constrained Levenberg–Marquardt step on the residual
     **e** = cay_n⁻¹(T⁻¹ ⊗ X(q)) (automatic branch) with the Jacobian dcay_n⁻ᵀ(**e**) J_LOCAL
@@ -270,10 +286,13 @@ def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
 
     Args:
         dm: a :class:`~dualkin.bridge.DualModel`.
-        frame: the frame, by name or index (one frame: a list raises ``ValueError``).
+        frame: the frame, by name or index; or a list of K frames, solved together (e.g.
+            both hands of a humanoid: their residuals are stacked into one step).
         targets: N target poses of the frame in the world: a ``DualQuaternion`` batch
             ``(N,)`` (components (w, x, y, z), r + ε½pr), an array of homogeneous matrices
-            ``(N, 4, 4)``, or a list of ``pin.SE3`` (anything with ``.homogeneous``).
+            ``(N, 4, 4)``, or a list of ``pin.SE3`` (anything with ``.homogeneous``). For K
+            frames the same with a frame axis: ``(N, K)``, ``(N, K, 4, 4)``, or a list of N
+            sequences of K ``pin.SE3``.
         q0: the first seed: None (random within the limits, from ``seed``), one
             configuration ``(nq,)`` or one per target ``(N, nq)``; it is brought into the
             limits (clamped; wrapping angles wrapped).
@@ -285,18 +304,20 @@ def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
         joint_limits: enforce ``model.lowerPositionLimit`` / ``upperPositionLimit``.
         mode: ``"pose"``, ``"position"`` (the frame origin only) or ``"orientation"``.
         weights: 6 positive weights of the residual rows [e⁰; e] (3 translation-like rows,
-            in 1/m, then 3 rotation rows), or one for all; None: :data:`DEFAULT_WEIGHTS`
-            (3, 3, 3, 1, 1, 1). They shape the path, not the success test (``tol``).
+            in 1/m, then 3 rotation rows), or one for all, or ``(K, 6)`` one row per frame;
+            None: :data:`DEFAULT_WEIGHTS` (3, 3, 3, 1, 1, 1) for every frame. They shape the
+            path, not the success test (``tol``, on the largest error over the frames).
         seed: int or ``numpy.random.Generator`` for the random seeds.
         backend: the forward-kinematics backend (``"auto"``, ``"numba"``, ``"numpy"``).
 
     Returns:
         :class:`~dualkin.ik.IKResult` with ``q (N, nq)``, ``success``, ``iterations``,
-        ``attempts``, ``error``, ``residual (N, 6)``.
+        ``attempts``, ``error``, ``residual (N, 6)`` (``(N, K, 6)`` for K frames).
     """
     if not (hasattr(dm, "forward_kinematics") and hasattr(dm, "frames_parent_joint")):
         raise TypeError(f"dm must be a dualkin.bridge.DualModel, got {type(dm).__name__}")
-    f = _frame(dm, frame)
+    frames, single = _frames(dm, frame)
+    K = len(frames)
     n = check_order(n)
     if n < 2:
         raise ValueError(f"n must be an integer ≥ 2 (Cayley-1 coordinates are infinite at a "
@@ -307,23 +328,32 @@ def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
     restarts = _int(restarts, "restarts", 0)
     if mode not in res_.MODES:
         raise ValueError(f"mode must be one of {', '.join(res_.MODES)}, got {mode!r}")
-    w = _weights(weights)
-    tr, ts = as_targets(targets)
+    w = _weights(weights, K)
+    if single:
+        tr, ts = as_targets(targets)
+        tr, ts = tr[:, None], ts[:, None]
+    else:
+        tr, ts = as_frame_targets(targets, K)
     N = tr.shape[0]
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     cs = ConfigurationSpace(dm, joint_limits=bool(joint_limits))
     q = _seed_configurations(dm, cs, q0, N, rng)
-    prob = _Problem(dm, f, tr, ts, n, mode, w, backend)
+    prob = _Problem(dm, frames, tr, ts, n, mode, w, backend)
 
     st = _State(prob, q, dm.nv)
     st.start(prob, np.arange(N), q.copy())
-    flips = wrist_flips(dm, f, cs.random(8, np.random.default_rng(0)))
+    sample = cs.random(8, np.random.default_rng(0))
+    flips = wrist_flips(dm, frames[0], sample)
+    for f in frames[1:]:  # a flip must keep the rotation of every frame
+        flips = [t for t in flips if t in wrist_flips(dm, f, sample)]
     _run(prob, cs, st, float(tol), max_iterations, restarts, rng, flips)
     best_q = st.best_q
     dr, ds, e, err, _, _ = prob.evaluate(best_q, np.arange(N), jacobian=False)
     pos, ang = res_.pose_errors(dr, ds)
+    if single:
+        pos, ang, e = pos[:, 0], ang[:, 0], e[:, 0]
     return IKResult(q=best_q, success=(err <= tol) & cs.within_limits(best_q),
                     iterations=st.iterations, attempts=st.attempts, bounces=st.bounces,
-                    flips=st.flips,
-                    error=err, position_error=pos,
-                    rotation_error=ang, residual=e, frame=f, n=n, mode=mode, tol=float(tol))
+                    flips=st.flips, error=err, position_error=pos, rotation_error=ang,
+                    residual=e, frame=frames[0] if single else tuple(frames), n=n, mode=mode,
+                    tol=float(tol))

@@ -8,6 +8,9 @@ One job: turn what a user passes as ``targets`` into ``(real, dual)`` arrays ``(
 * an array of homogeneous matrices ``(N, 4, 4)`` or one ``(4, 4)``, rotation orthogonal;
 * a list (or tuple) of objects with a ``.homogeneous`` ``(4, 4)`` attribute, such as
   ``pin.SE3`` (duck typing: this layer does not import Pinocchio), or a single such object.
+
+For K frames at once (:func:`as_frame_targets`) the same with a frame axis: ``(N, K)``,
+``(N, K, 4, 4)``, or N sequences of K objects; arrays ``(N, K, 4)``.
 """
 
 from __future__ import annotations
@@ -17,7 +20,45 @@ import numpy as np
 from .._validation import shape_text
 from ..quaternion import UNIT_TOLERANCE, DualQuaternion
 
-__all__ = ["as_targets"]
+__all__ = ["as_targets", "as_frame_targets"]
+
+
+def as_frame_targets(targets, K: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(real, dual)`` ``(N, K, 4)``: targets of K frames at once. Accepted: a
+    ``DualQuaternion`` batch ``(N, K)`` (or ``(K,)`` for N = 1), homogeneous matrices
+    ``(N, K, 4, 4)`` (or ``(K, 4, 4)``), or a list of N sequences of K ``pin.SE3``."""
+    if isinstance(targets, DualQuaternion):
+        real = np.asarray(targets.real, dtype=np.float64)
+        if real.ndim == 2:
+            real, dual = real[None], np.asarray(targets.dual, dtype=np.float64)[None]
+        else:
+            dual = np.asarray(targets.dual, dtype=np.float64)
+        if real.ndim != 3 or real.shape[1] != K:
+            raise ValueError(f"targets for {K} frames must be a DualQuaternion batch (N, {K}),"
+                             f" got batch shape {shape_text(real.shape[:-1])}")
+        r, d = _from_dual_quaternion(DualQuaternion._new(real.reshape(-1, 4), dual.reshape(-1, 4)))
+        return r.reshape(-1, K, 4), d.reshape(-1, K, 4)
+    if isinstance(targets, (list, tuple)) and targets and all(
+            isinstance(t, (list, tuple)) for t in targets):
+        if any(len(t) != K or not all(hasattr(x, "homogeneous") for x in t) for t in targets):
+            raise ValueError(f"targets for {K} frames as a list must hold N sequences of {K} "
+                             "pin.SE3 (objects with .homogeneous)")
+        H = np.stack([np.stack([np.asarray(x.homogeneous, dtype=np.float64) for x in t])
+                      for t in targets])
+    else:
+        try:
+            H = np.asarray(targets, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise TypeError(f"targets for {K} frames must be a DualQuaternion batch (N, {K}), "
+                            f"an (N, {K}, 4, 4) array or a list of N sequences of {K} pin.SE3, "
+                            f"got {type(targets).__name__}") from None
+    if H.ndim == 3:
+        H = H[None]
+    if H.ndim != 4 or H.shape[1:] != (K, 4, 4):
+        raise ValueError(f"targets for {K} frames must have shape (N, {K}, 4, 4), got shape "
+                         f"{shape_text(H.shape)}")
+    r, d = _from_matrices(H.reshape(-1, 4, 4), "targets")
+    return r.reshape(-1, K, 4), d.reshape(-1, K, 4)
 
 
 def as_targets(targets) -> tuple[np.ndarray, np.ndarray]:
