@@ -295,6 +295,31 @@ def test_every_joint_kind_and_a_free_flyer_base():
         dm.forward_kinematics(res.q)
 
 
+def test_free_flyer_base_fixed_or_free():
+    """solo12's foot: with the base fixed the base coordinates stay those of q0 (targets made
+    with that base); left free, the base moves."""
+    robot = dualkin.robots.load("solo12", geometry=False)
+    model = robot.model
+    dm = DualModel(model, "solo12")
+    frame = robot.end_effector
+    qt = dualkin.robots.random_configurations(model, 20, rng=93)
+    base = dualkin.robots.random_configurations(model, 1, rng=94)[0, :7]
+    qt[:, :7] = base
+    H = targets_of(dm, frame, qt)
+    q0 = dualkin.robots.random_configurations(model, 20, rng=95)
+    q0[:, :7] = base
+    fixed = solve(dm, frame, H, q0, free_flyer="fixed", seed=96)
+    # the base of q0 (its quaternion normalised, as every q the solver takes), bit for bit
+    assert np.array_equal(fixed.q[:, :7], dm.check_configuration(q0)[:, :7])
+    pos, ang = pinocchio_errors(model, frame, H, fixed.q)
+    assert np.mean(np.maximum(pos, ang) <= IK_POSE) >= IK_TEST_SUCCESS
+    assert np.all(np.maximum(pos, ang)[fixed.success] <= IK_POSE)
+    free = solve(dm, frame, H, q0, seed=96)
+    assert np.abs(free.q[:, :3] - q0[:, :3]).max() > 1e-6
+    with pytest.raises(ValueError, match="free_flyer must be"):
+        solve(dm, frame, H, free_flyer="locked")
+
+
 def test_without_joint_limits():
     robot, dm, frame = setup("talos_arm")
     H = targets_of(dm, frame, dualkin.robots.random_configurations(robot.model, 20, rng=95))

@@ -54,9 +54,12 @@ class ConfigurationSpace:
             ``wrap_lower`` / ``wrap_upper`` their limits.
         lower_q, upper_q: ``(nq,)`` the limits applied to q after a step (±inf where none,
             for unit-norm blocks and for wrapping coordinates).
+        fixed_q, fixed_v: with ``free_flyer="fixed"``, the q and tangent indices of the
+            free-flyer joints, which keep their coordinates (``base``: the neutral ones,
+            for random seeds; a restart keeps those of the failed attempt).
     """
 
-    def __init__(self, dm, joint_limits: bool = True):
+    def __init__(self, dm, joint_limits: bool = True, free_flyer: str = "free"):
         self.dm = dm
         self.nq, self.nv = dm.nq, dm.nv
         model = dm.model
@@ -112,6 +115,14 @@ class ConfigurationSpace:
         self.upper_v = np.full(self.nv, np.inf)
         self.lower_v[self.euclid_v] = lower_q[self.euclid_q]
         self.upper_v[self.euclid_v] = upper_q[self.euclid_q]
+        # free_flyer="fixed": the free-flyer joints keep their coordinates (seeds, steps)
+        ff = [(iq, iv) for kind, iq, iv in self._lie if kind == JointKind.FREEFLYER]
+        fixed = free_flyer == "fixed"
+        self.fixed_q = np.array([iq + m for iq, _ in ff for m in range(7)] if fixed else [],
+                                dtype=np.int64)
+        self.fixed_v = np.array([iv + m for _, iv in ff for m in range(6)] if fixed else [],
+                                dtype=np.int64)
+        self.base = dm.neutral()[self.fixed_q] if self.fixed_q.size else np.zeros(0)
         self._clamped_q = np.flatnonzero(np.isfinite(lower_q) | np.isfinite(upper_q))
 
     # --- q ⊕ dq --------------------------------------------------------------------------------
@@ -129,6 +140,8 @@ class ConfigurationSpace:
             out[:, self.unbounded_q], out[:, self.unbounded_q + 1] = c2 / norm, s2 / norm
         for kind, iq, iv in self._lie:
             _integrate_lie(kind, q, dq, iq, iv, out)
+        if self.fixed_q.size:  # a fixed base keeps its coordinates bit for bit
+            out[:, self.fixed_q] = q[:, self.fixed_q]
         return out
 
     def wrap(self, q: np.ndarray) -> np.ndarray:
@@ -161,7 +174,10 @@ class ConfigurationSpace:
         """``(n, nq)`` random configurations within the limits (:func:`dualkin.robots.random_configurations`)."""
         from ..robots import random_configurations
 
-        return random_configurations(self.dm.model, n, rng=rng)
+        q = random_configurations(self.dm.model, n, rng=rng)
+        if self.fixed_q.size:  # a fixed base sits at the neutral placement
+            q[:, self.fixed_q] = self.base
+        return q
 
     def at_bounds(self, q: np.ndarray) -> np.ndarray:
         """``(N, nq)`` bool: the limited coordinates of q that sit at their lower or upper limit
@@ -193,7 +209,10 @@ class ConfigurationSpace:
         mid = 0.5 * (lo + hi)
         mirror = lo + hi - new
         new = np.where(fin & (failed - lo <= tiny) & (new < mid), mirror, new)
-        return np.where(fin & (hi - failed <= tiny) & (new > mid), mirror, new)
+        new = np.where(fin & (hi - failed <= tiny) & (new > mid), mirror, new)
+        if self.fixed_q.size:  # a fixed base keeps its placement
+            new[:, self.fixed_q] = failed[:, self.fixed_q]
+        return new
 
 
 def _integrate_lie(kind, q, dq, iq, iv, out) -> None:

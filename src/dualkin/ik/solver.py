@@ -102,7 +102,8 @@ def _seed_configurations(dm, cs, q0, N: int, rng) -> np.ndarray:
 class _Problem:
     """The targets, the frames and the model evaluation shared by every attempt."""
 
-    def __init__(self, dm, frames, tr, ts, n: int, mode: str, w: np.ndarray, backend: str):
+    def __init__(self, dm, frames, tr, ts, n: int, mode: str, w: np.ndarray, backend: str,
+                 fixed_v: np.ndarray):
         # tr, ts (N, K, 4): the targets of the K frames; w (K, 6)
         self.dm, self.frames, self.n, self.mode, self.backend = dm, frames, n, mode, backend
         self.tr, self.ts = tr, ts
@@ -113,6 +114,7 @@ class _Problem:
         self.w = w[:, self.rows]
         self.m = len(frames) * (self.rows.stop - self.rows.start)
         self.data = dm.create_data(tr.shape[0], velocities=False)
+        self.fixed_v = fixed_v  # tangent columns held fixed (a fixed free-flyer base)
 
     def evaluate(self, q, idx, jacobian: bool = True, other_axis: bool = False):
         """At q ``(k, nq)`` for targets ``idx``: (D r, D s ``(k, K, 4)``, residual
@@ -143,6 +145,8 @@ class _Problem:
         err = errs[0] if one else np.max(np.stack(errs, axis=1), axis=1)
         r = rs[0] if one else np.concatenate(rs, axis=1)
         A = None if not jacobian else (As[0] if one else np.concatenate(As, axis=1))
+        if A is not None and self.fixed_v.size:
+            A[:, :, self.fixed_v] = 0.0  # the step leaves them at 0
         return (np.stack(drs, axis=1), np.stack(dss, axis=1), np.stack(es, axis=1), err, r, A)
 
 
@@ -275,7 +279,8 @@ def _run(prob: _Problem, cs: ConfigurationSpace, st: _State, tol: float, max_ite
 
 def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
           max_iterations: int = 100, restarts: int = 5, joint_limits: bool = True,
-          mode: str = "pose", weights=None, seed=0, backend: str = "auto") -> IKResult:
+          mode: str = "pose", weights=None, free_flyer: str = "free", seed=0,
+          backend: str = "auto") -> IKResult:
     """Inverse kinematics of one frame (or several) for N targets at once, in Cayley-n
     coordinates.
 
@@ -307,6 +312,9 @@ def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
             in 1/m, then 3 rotation rows), or one for all, or ``(K, 6)`` one row per frame;
             None: :data:`DEFAULT_WEIGHTS` (3, 3, 3, 1, 1, 1) for every frame. They shape the
             path, not the success test (``tol``, on the largest error over the frames).
+        free_flyer: ``"free"`` (a free-flyer base moves as any joint) or ``"fixed"`` (it
+            keeps the placement of q0, or the neutral one when q0 is None, through every
+            seed and step).
         seed: int or ``numpy.random.Generator`` for the random seeds.
         backend: the forward-kinematics backend (``"auto"``, ``"numba"``, ``"numpy"``).
 
@@ -329,6 +337,8 @@ def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
     if mode not in res_.MODES:
         raise ValueError(f"mode must be one of {', '.join(res_.MODES)}, got {mode!r}")
     w = _weights(weights, K)
+    if free_flyer not in ("free", "fixed"):
+        raise ValueError(f"free_flyer must be 'free' or 'fixed', got {free_flyer!r}")
     if single:
         tr, ts = as_targets(targets)
         tr, ts = tr[:, None], ts[:, None]
@@ -336,9 +346,9 @@ def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
         tr, ts = as_frame_targets(targets, K)
     N = tr.shape[0]
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-    cs = ConfigurationSpace(dm, joint_limits=bool(joint_limits))
+    cs = ConfigurationSpace(dm, joint_limits=bool(joint_limits), free_flyer=free_flyer)
     q = _seed_configurations(dm, cs, q0, N, rng)
-    prob = _Problem(dm, frames, tr, ts, n, mode, w, backend)
+    prob = _Problem(dm, frames, tr, ts, n, mode, w, backend, cs.fixed_v)
 
     st = _State(prob, q, dm.nv)
     st.start(prob, np.arange(N), q.copy())
