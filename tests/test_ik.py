@@ -380,6 +380,16 @@ def test_q0_one_or_one_per_target():
     assert res.success.mean() >= 0.5
 
 
+def test_numpy_backend_solves_the_same_targets():
+    robot, dm, frame = setup("ur5")
+    H = targets_of(dm, frame, dualkin.robots.random_configurations(robot.model, 10, rng=65))
+    a = solve(dm, frame, H, backend="numpy", seed=3)
+    pos, ang = pinocchio_errors(robot.model, frame, H, a.q)
+    assert np.mean(np.maximum(pos, ang) <= IK_POSE) >= IK_TEST_SUCCESS
+    assert np.all(np.maximum(pos, ang)[a.success] <= IK_POSE)
+    assert "solved=" in repr(a) and 0.0 <= a.success_rate <= 1.0
+
+
 def test_deterministic_under_the_seed():
     robot, dm, frame = setup("talos_arm")
     H = targets_of(dm, frame, dualkin.robots.random_configurations(robot.model, 12, rng=71))
