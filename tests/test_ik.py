@@ -13,6 +13,7 @@ from tolerances import (
     IK_INTEGRATE,
     IK_JACOBIAN_FD,
     IK_POSE,
+    IK_STEP_KERNEL,
     IK_TEST_SUCCESS,
 )
 
@@ -131,6 +132,27 @@ def test_wrist_flips_keep_the_orientation_by_pinocchio():
     out, done = flipped(ConfigurationSpace(dm_t), tq, ft, np.zeros(50, dtype=np.int64))
     assert within_limits(talos.model, out).all()  # a flip is taken only within the limits
     assert np.array_equal(out[~done], tq[~done])
+
+
+def test_step_kernel_matches_the_numpy_step(rng):
+    from dualkin.ik.step import bounded_step
+
+    N, m, nv = 400, 6, 7
+    A = rng.normal(size=(N, m, nv))
+    r = rng.normal(size=(N, m))
+    lam = 10.0 ** rng.uniform(-4, -2, N)
+    low = np.where(rng.random((N, nv)) < 0.2, 0.0, -rng.uniform(0.0, 1.0, (N, nv)))
+    high = np.where(rng.random((N, nv)) < 0.2, 0.0, rng.uniform(0.0, 1.0, (N, nv)))
+    high[:, 0] = np.inf  # unbounded coordinates too
+    a = bounded_step(A, r, lam, low, high, compiled=False)
+    b = bounded_step(A, r, lam, low, high, compiled=True)
+    assert scale_relative_error(b, a) <= IK_STEP_KERNEL
+    assert np.all((b >= low) & (b <= high))
+    # the unconstrained step is the damped least-squares solution itself
+    free = bounded_step(A, r, lam, np.full((N, nv), -np.inf), np.full((N, nv), np.inf))
+    M = A @ np.swapaxes(A, 1, 2) + lam[:, None, None] * np.eye(m)
+    ref = -(np.swapaxes(A, 1, 2) @ np.linalg.solve(M, r[:, :, None]))[:, :, 0]
+    assert scale_relative_error(free, ref) <= IK_STEP_KERNEL
 
 
 # --- the residual's Jacobian ----------------------------------------------------------------------
@@ -437,3 +459,5 @@ def test_bad_input_errors():
         solve(dm, frame, H, weights=[1.0, 1.0, -1.0, 1.0, 1.0, 1.0])
     with pytest.raises(ValueError, match="restarts"):
         solve(dm, frame, H, restarts=-1)
+    with pytest.raises(ValueError, match="backend must be one of"):
+        solve(dm, frame, H, backend="fortran")

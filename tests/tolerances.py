@@ -129,3 +129,6 @@ IK_JACOBIAN_FD = 1e-7
 #: the least success rate the small test batches must reach (restarts = 5); the benchmark
 #: (benchmarks/ik.py) measures the real rates at N = 10⁴
 IK_TEST_SUCCESS = 0.9
+#: the compiled step (Cholesky) against the numpy one (LU) for λ ≥ 1e-4 (condition ≤ 1e5;
+#: measured 1.7e-11, scale-relative)
+IK_STEP_KERNEL = 1e-10

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..bridge.engine import resolve_backend
 from ..cayley.polynomials import check_order
 from ..quaternion import real as rq
 from . import residual as res_
@@ -115,6 +116,7 @@ class _Problem:
         self.m = len(frames) * (self.rows.stop - self.rows.start)
         self.data = dm.create_data(tr.shape[0], velocities=False)
         self.fixed_v = fixed_v  # tangent columns held fixed (a fixed free-flyer base)
+        self.compiled = resolve_backend(backend) == "numba"  # the step kernel too
 
     def evaluate(self, q, idx, jacobian: bool = True, other_axis: bool = False):
         """At q ``(k, nq)`` for targets ``idx``: (D r, D s ``(k, K, 4)``, residual
@@ -212,7 +214,7 @@ def _run(prob: _Problem, cs: ConfigurationSpace, st: _State, tol: float, max_ite
         high = np.full((act.size, cs.nv), np.inf)
         low[:, cs.euclid_v] = cs.lower_v[cs.euclid_v] - qv
         high[:, cs.euclid_v] = cs.upper_v[cs.euclid_v] - qv
-        dq = bounded_step(st.A[act], st.r[act], lam, low, high)
+        dq = bounded_step(st.A[act], st.r[act], lam, low, high, compiled=prob.compiled)
         qc = cs.project(cs.integrate(qa, dq))
         dr_c, _, _, err_c, r_c, A_c = prob.evaluate(qc, act)
         cost_c = np.einsum("ki,ki->k", r_c, r_c)
@@ -220,7 +222,8 @@ def _run(prob: _Problem, cs: ConfigurationSpace, st: _State, tol: float, max_ite
         if half.size:  # at a half-turn exactly, also step along the other axis; keep the better
             ht = act[half]
             _, _, _, _, r_o, A_o = prob.evaluate(qa[half], ht, other_axis=True)
-            dq_o = bounded_step(A_o, r_o, lam[half], low[half], high[half])
+            dq_o = bounded_step(A_o, r_o, lam[half], low[half], high[half],
+                                compiled=prob.compiled)
             q_o = cs.project(cs.integrate(qa[half], dq_o))
             dr_o, _, _, err_o, r_oc, A_oc = prob.evaluate(q_o, ht)
             cost_o = np.einsum("ki,ki->k", r_oc, r_oc)
@@ -316,7 +319,8 @@ def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
             keeps the placement of q0, or the neutral one when q0 is None, through every
             seed and step).
         seed: int or ``numpy.random.Generator`` for the random seeds.
-        backend: the forward-kinematics backend (``"auto"``, ``"numba"``, ``"numpy"``).
+        backend: ``"auto"``, ``"numba"`` or ``"numpy"``: the backend of the forward
+            kinematics, the Jacobians and the step (:mod:`dualkin.ik.step`).
 
     Returns:
         :class:`~dualkin.ik.IKResult` with ``q (N, nq)``, ``success``, ``iterations``,

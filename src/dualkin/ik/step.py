@@ -10,12 +10,21 @@ the minimiser of ‖r + A dq‖² + λ‖dq‖² over the *free* coordinates F (
 columns zeroed). A coordinate leaves F when it sits at a bound (within ``at_bound``) and the
 step pushes it outward; the step is then solved again (an active-set pass, at most
 ``passes`` times), and finally clipped into the bounds, which is the projection of a
-projected Levenberg–Marquardt step. The linear system is m × m (m ≤ 6) whatever nv is.
+projected Levenberg–Marquardt step. The linear system is m × m (6 rows per frame, 3 in the
+position and orientation modes) whatever nv is. The numba kernel
+(:mod:`dualkin.ik._kernels`) runs the same step per target by Cholesky; this numpy code is
+its reference (LU).
 """
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
+
+from .. import _compiled
+
+_CALLED = False  # the kernel ran once in this process (the first call may compile it)
 
 __all__ = ["bounded_step"]
 
@@ -29,8 +38,27 @@ def _solve(A: np.ndarray, r: np.ndarray, lam: np.ndarray) -> np.ndarray:
 
 
 def bounded_step(A: np.ndarray, r: np.ndarray, lam: np.ndarray, room_low: np.ndarray,
-                 room_high: np.ndarray, *, at_bound: float = 1e-12, passes: int = 3) -> np.ndarray:
-    """The projected, bound-constrained damped least-squares step ``(N, nv)`` (module doc)."""
+                 room_high: np.ndarray, *, at_bound: float = 1e-12, passes: int = 3,
+                 compiled: bool | None = None) -> np.ndarray:
+    """The projected, bound-constrained damped least-squares step ``(N, nv)`` (module doc).
+
+    ``compiled``: run the numba kernel (:mod:`dualkin.ik._kernels`, Cholesky) instead of the
+    numpy code (LU); None: the kernel whenever numba can be imported.
+    """
+    if compiled is None:
+        compiled = _compiled.numba_available()
+    if compiled:
+        global _CALLED
+        from ._kernels import bounded_steps
+
+        out = np.empty((A.shape[0], A.shape[2]))
+        args = (np.ascontiguousarray(A), np.ascontiguousarray(r),
+                np.ascontiguousarray(lam, dtype=np.float64), np.ascontiguousarray(room_low),
+                np.ascontiguousarray(room_high), float(at_bound), int(passes), out)
+        with contextlib.nullcontext() if _CALLED else _compiled.compiling("the IK step kernel"):
+            bounded_steps(*args)
+        _CALLED = True
+        return out
     dq = _solve(A, r, lam)
     low = room_low >= -at_bound   # at (or beyond) the lower bound
     high = room_high <= at_bound  # at the upper bound
