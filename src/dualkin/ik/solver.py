@@ -186,13 +186,14 @@ class _State:
         self.attempts[idx] += 1
         self.keep_best(idx)
 
-    def resume(self, prob: _Problem, idx: np.ndarray, q: np.ndarray) -> None:
-        """Continue the attempts of targets ``idx`` from q (a bounce), keeping their step count."""
+    def resume(self, prob: _Problem, idx: np.ndarray, q: np.ndarray, counter: np.ndarray) -> None:
+        """Continue the attempts of targets ``idx`` from q (after a bounce or a flip, counted
+        in ``counter``: ``self.bounces`` or ``self.flips``), keeping their step count."""
         steps = self.step[idx].copy()
         self.start(prob, idx, q)
         self.attempts[idx] -= 1
         self.step[idx] = steps
-        self.bounces[idx] += 1
+        counter[idx] += 1
 
     def keep_best(self, idx: np.ndarray) -> None:
         better = idx[self.err[idx] < self.best_err[idx]]
@@ -251,7 +252,6 @@ def _run(prob: _Problem, cs: ConfigurationSpace, st: _State, tol: float, max_ite
             st.err[act] > STALL_ERROR)
         ended |= ~done & stalled
         st.window[act[check]] = st.cost[act[check]]
-        # a stall at joint limits with steps left bounces off them (cs.bounce) and goes on
         # a stall with steps left moves on instead of ending: alternately a bounce off the
         # limits it sits at (cs.bounce) and a wrist flip that stays within the limits
         move = ended & stalled & (st.step[act] <= max_iterations - BOUNCE_ROOM)
@@ -264,12 +264,9 @@ def _run(prob: _Problem, cs: ConfigurationSpace, st: _State, tol: float, max_ite
             do_flip = can_flip & ~do_bounce
             if do_bounce.any():
                 bb = cand[do_bounce]
-                st.resume(prob, bb, cs.bounce(st.q[bb], BOUNCE_FRACTION))
+                st.resume(prob, bb, cs.bounce(st.q[bb], BOUNCE_FRACTION), st.bounces)
             if do_flip.any():
-                ff = cand[do_flip]
-                st.resume(prob, ff, q_flip[do_flip])
-                st.bounces[ff] -= 1
-                st.flips[ff] += 1
+                st.resume(prob, cand[do_flip], q_flip[do_flip], st.flips)
             move[move] = do_bounce | do_flip
             ended &= ~move
         left = st.attempts[act] <= restarts
