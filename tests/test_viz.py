@@ -1076,16 +1076,18 @@ def test_notebook_html_embeds_the_static_page():
 
 # --- framing: camera and ground grid ---------------------------------------------------------
 def test_frame_points_is_the_nearest_camera_that_fits(rng):
-    from dualkin.viz.scene.camera import project
+    from dualkin.viz.scene.camera import CENTRING, project
 
     P = rng.normal(size=(200, 3)) * [0.3, 0.2, 0.5] + [0.4, -0.2, 0.6]
     for aspect in (4 / 3, 0.5, 2.0):
         cam = viz.frame_points(P, aspect=aspect, fill=0.8)
-        np.testing.assert_allclose(cam.target, 0.5 * (P.min(0) + P.max(0)), atol=VIZ_EXACT)
         back = (cam.position - cam.target) / np.linalg.norm(cam.position - cam.target)
         assert 0 < back[2] < np.sin(np.deg2rad(30))          # above the target, looking down
         xy, depth = project(cam, P, aspect)
         assert np.all(depth > 0) and np.abs(xy).max() <= 0.8 + 1e-9
+        # the projections are centred, and the target is near the box centre
+        np.testing.assert_allclose(0.5 * (xy.min(0) + xy.max(0)), 0.0, atol=CENTRING)
+        assert np.linalg.norm(cam.target - 0.5 * (P.min(0) + P.max(0))) < 0.2 * np.ptp(P, 0).max()
         # nearest: 1 % closer and some point falls outside
         closer = viz.Camera(cam.target + 0.99 * (cam.position - cam.target), cam.target)
         assert np.abs(project(closer, P, aspect)[0]).max() > 0.8
@@ -1105,18 +1107,20 @@ def test_frame_points_is_the_nearest_camera_that_fits(rng):
 def test_grid_far_edge_fits_and_segments_are_short():
     from dualkin.viz.scene.camera import grid_half_size, project
 
-    cam = viz.frame_points(np.array([[0, 0, 0], [0.5, 0.5, 1.0]]), aspect=4 / 3)
-    h = grid_half_size(cam, cam.target, 4 / 3, largest=50.0)
+    box = np.array([[x, y, z] for x in (0, 0.5) for y in (0, 0.5) for z in (0, 1.0)])
+    cam = viz.frame_points(box, aspect=4 / 3)
+    centre = np.array([0.25, 0.25])
+    h = grid_half_size(cam, centre, 4 / 3, largest=50.0)
     assert 0 < h < 50.0
-    corners = np.array([[cam.target[0] + sx * h, cam.target[1] + sy * h, 0.0]
+    corners = np.array([[centre[0] + sx * h, centre[1] + sy * h, 0.0]
                         for sx in (-1, 1) for sy in (-1, 1)])
     xy, depth = project(cam, corners, 4 / 3)
     farthest = np.argmax(depth)
     assert np.abs(xy[farthest]).max() <= 0.95 + 1e-6
     # and it is the largest that fits: 5 % more and a far corner or edge leaves the picture
-    bigger = np.array([[cam.target[0] + sx * 1.05 * h, cam.target[1] + sy * 1.05 * h, 0.0]
+    bigger = np.array([[centre[0] + sx * 1.05 * h, centre[1] + sy * 1.05 * h, 0.0]
                        for sx in np.linspace(-1, 1, 9) for sy in (-1, 1)]
-                      + [[cam.target[0] + sx * 1.05 * h, cam.target[1] + sy * 1.05 * h, 0.0]
+                      + [[centre[0] + sx * 1.05 * h, centre[1] + sy * 1.05 * h, 0.0]
                          for sx in (-1, 1) for sy in np.linspace(-1, 1, 9)])
     xy, depth = project(cam, bigger, 4 / 3)
     assert np.abs(xy[depth >= np.median(depth)]).max() > 0.95
@@ -1155,7 +1159,7 @@ def test_view_frames_the_whole_animation(panda_robot):
 
     with viz.view(panda_robot, animate=True, n=6, fps=3, width=640, height=480) as v:
         points = v.robots["robot"].bounding_points(v.dual_geometry.joint_placements)
-        assert points.shape == (6, len(v.robots["robot"].node_paths) * 8, 3)
+        assert points.shape == (6, len(v.robots["robot"].node_paths) * 26, 3)
         xy, depth = project(v.camera, points, 640 / 480)
         assert np.all(depth > 0) and np.abs(xy).max() <= 0.9 + 1e-9
         assert np.abs(xy).max() > 0.85                       # and it is tight

@@ -6,7 +6,7 @@ hidden minus the same with the ground grid hidden too.
 
 For every case: the robot's bounding box spans ≥ VIZ_FRAME_SPAN of the width or height
 (animated: at its first frame), lies wholly inside the picture and has its centre in the
-middle third (animated: at every sampled moment); of the rows showing grid, at least
+middle third (animated: at every key frame and half-way between key frames); of the rows showing grid, at least
 VIZ_FRAME_GRID_BELOW lie below the robot's centre, and the grid's far edge is inside the
 picture (its top row is not the picture's first)."""
 
@@ -92,10 +92,11 @@ def test_the_robot_fills_the_picture(browser, tmp_path, robot, animate):
     html = tmp_path / "scene.html"
     kwargs = {"animate": True, "n": 12, "fps": 4} if animate else {}
     with viz.view(robot, html=html, width=W, height=H, play=False, **kwargs) as v:
-        duration = v.dual_geometry.times[-1] if animate else 0.0
+        key_times = v.dual_geometry.times
     page = browser.load(html)
     label = f"{robot}{' animated' if animate else ''}"
-    times = np.linspace(0.0, duration, 5) if animate else [None]
+    # every key frame, and half-way between them (the animation interpolates)
+    times = np.union1d(key_times, 0.5 * (key_times[1:] + key_times[:-1])) if animate else [None]
     first = None
     for k, t in enumerate(times):
         if t is not None:

@@ -86,9 +86,11 @@ def view(robot, q=None, *, v=None, animate: bool = False, n: int = 60, fps: floa
         vw = Viewer(offline=True)
     try:
         draw_dual_geometry(vw, geo, ghost=ghost, overlays=overlays, play=play)
-        robot_visual = vw.robots["robot"]
-        framed = vw.frame(robot_visual.bounding_points(geo.joint_placements),
-                          aspect=width / height)
+        # the robot and its ghost (collision meshes: they may reach further), every key frame
+        outline = [vw.robots["robot"].bounding_points(geo.joint_placements)]
+        if "ghost" in vw.robots:
+            outline.append(vw.robots["ghost"].bounding_points(geo.ghost_placements))
+        framed = vw.frame(np.concatenate(outline, axis=-2), aspect=width / height)
         if isinstance(camera, Camera):
             vw.set_camera(camera.position, target=camera.target)
         elif camera is not None:

@@ -19,10 +19,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["FIELD_OF_VIEW", "Camera", "frame_points", "grid_half_size", "project"]
+__all__ = ["CENTRING", "FIELD_OF_VIEW", "Camera", "frame_points", "grid_half_size", "project"]
 
 #: meshcat 0.3.2's vertical field of view (radians)
 FIELD_OF_VIEW = np.deg2rad(75.0)
+#: :func:`frame_points` centres the projections to this fraction of the half-picture
+CENTRING = 5e-3
+#: no point nearer the camera than this fraction of the points' bounding-box diagonal: a
+#: camera among the links would show a distorted close-up (and a tiny move of it would
+#: change the picture a lot)
+NEAREST = 0.2
 
 
 @dataclass(frozen=True)
@@ -67,15 +73,20 @@ def project(camera: Camera, points, aspect: float) -> tuple[np.ndarray, np.ndarr
 
 def frame_points(points, *, aspect: float = 4 / 3, azimuth: float = np.deg2rad(35.0),
                  elevation: float = np.deg2rad(22.0), fill: float = 0.9) -> Camera:
-    """The camera that frames ``points`` (N, 3): it looks at the centre of their bounding
-    box from ``azimuth`` (about z, from +x) and ``elevation`` (above the horizontal), at the
-    nearest distance where every point is within ``fill`` of the picture's half-width and
-    half-height (``aspect`` = width / height).
+    """The camera that frames ``points`` (N, 3), or the frames of an animation (K, N, 3): it
+    looks from ``azimuth`` (about z, from +x) and ``elevation`` (above the horizontal) at
+    the centre of their bounding box, moved across the view until the projections are
+    centred in the picture (for K frames: the range of the K frames' own centres is), from
+    the nearest distance where every point is within ``fill`` of the picture's half-width
+    and half-height (``aspect`` = width / height) and none is nearer than :data:`NEAREST`
+    of the box's diagonal.
 
     Raises ``ValueError`` for no points or non-finite ones, ``aspect`` ≤ 0, ``fill`` outside
     (0, 1] or ``elevation`` outside (0, π/2).
     """
-    P = np.asarray(points, dtype=float).reshape(-1, 3)
+    frames = np.asarray(points, dtype=float)
+    frames = frames.reshape(-1, frames.shape[-2] if frames.ndim >= 2 else 1, 3)
+    P = frames.reshape(-1, 3)
     if len(P) == 0 or not np.all(np.isfinite(P)):
         raise ValueError(f"frame_points needs finite points (N, 3), got {len(P)} points "
                          f"with {int(np.sum(~np.isfinite(P)))} non-finite coordinates")
@@ -90,10 +101,32 @@ def frame_points(points, *, aspect: float = 4 / 3, azimuth: float = np.deg2rad(3
     back = np.array([np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth),
                      np.sin(elevation)])                 # from the target to the camera
     size = max(float(np.linalg.norm(hi - lo)), 1e-3)
+    _, right, up = _basis(-back)
+    t = np.tan(FIELD_OF_VIEW / 2)
+    for _ in range(40):
+        distance = _nearest_distance(P, target, back, aspect, fill, size)
+        # perspective puts the box centre off the picture's centre: slide the camera and its
+        # target across the view until the points' projections are centred (half steps: the
+        # nearest distance changes with the slide, and full steps oscillate)
+        xy, _ = project(Camera(target + distance * back, target), frames, aspect)
+        centres = 0.5 * (xy.min(axis=1) + xy.max(axis=1))     # (K, 2): each frame's centre
+        mid = 0.5 * (centres.min(axis=0) + centres.max(axis=0))
+        if np.all(np.abs(mid) <= CENTRING):
+            break
+        target = target + 0.5 * distance * t * (mid[0] * aspect * right + mid[1] * up)
+    else:
+        distance = _nearest_distance(P, target, back, aspect, fill, size)
+    return Camera(target + distance * back, target)
+
+
+def _nearest_distance(P, target, back, aspect: float, fill: float, size: float) -> float:
+    """The nearest distance along ``back`` from ``target`` at which every point projects
+    within ``fill`` of the picture and lies at least ``NEAREST · size`` in front of the
+    camera (bisection; the fit is monotone in the distance)."""
 
     def fits(distance: float) -> bool:
         xy, depth = project(Camera(target + distance * back, target), P, aspect)
-        return bool(np.all(depth > 1e-6) and np.all(np.abs(xy) <= fill))
+        return bool(np.all(depth >= NEAREST * size) and np.all(np.abs(xy) <= fill))
 
     near, far = 0.0, size
     while not fits(far):
@@ -101,7 +134,7 @@ def frame_points(points, *, aspect: float = 4 / 3, azimuth: float = np.deg2rad(3
     for _ in range(50):
         mid = 0.5 * (near + far)
         near, far = (near, mid) if fits(mid) else (mid, far)
-    return Camera(target + far * back, target)
+    return far
 
 
 def grid_half_size(camera: Camera, center, aspect: float, largest: float,

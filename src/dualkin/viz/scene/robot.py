@@ -22,7 +22,7 @@ import numpy as np
 
 from .geometry import as_rgba, color_int, geometry_placements
 
-__all__ = ["RobotVisual", "geometry_arrays", "local_boxes"]
+__all__ = ["RobotVisual", "geometry_arrays", "local_outline"]
 
 _NAME_RE = re.compile(r"[A-Za-z0-9_.\-]+")
 
@@ -38,13 +38,26 @@ def geometry_arrays(geometry_model):
     return names, parents, placements, scales
 
 
-def local_boxes(geometry_model) -> np.ndarray:
-    """(ngeom, 8, 3) corners of every geometry object's axis-aligned bounding box in its
-    own frame (coal's ``aabb_local``: mesh vertices are loaded scaled by ``meshScale``); a
-    geometry without one (no coal object) contributes its origin eight times."""
-    out = np.zeros((len(geometry_model.geometryObjects), 8, 3))
-    signs = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)], dtype=float)
+#: the 26 directions of a cube's faces, edges and corners: support points along them
+_DIRECTIONS = np.array([(x, y, z) for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1)
+                        if (x, y, z) != (0, 0, 0)], dtype=float)
+
+
+def local_outline(geometry_model) -> np.ndarray:
+    """(ngeom, 26, 3) points of every geometry object in its own frame that outline it: for
+    a mesh, its vertex farthest along each of 26 directions (coal loads mesh vertices scaled
+    by ``meshScale``); for a primitive, the corners of coal's ``aabb_local``; a geometry with
+    neither contributes its origin. Points on the surface: a camera framed on them does not
+    leave the margin an axis-aligned box would."""
+    out = np.zeros((len(geometry_model.geometryObjects), len(_DIRECTIONS), 3))
     for k, g in enumerate(geometry_model.geometryObjects):
+        try:
+            V = np.asarray(g.geometry.vertices(), dtype=float).reshape(-1, 3)
+        except (AttributeError, RuntimeError, TypeError):
+            V = np.zeros((0, 3))
+        if len(V) and np.all(np.isfinite(V)):
+            out[k] = V[np.argmax(V @ _DIRECTIONS.T, axis=0)]
+            continue
         try:
             g.geometry.computeLocalAABB()
             lo = np.asarray(g.geometry.aabb_local.min_, dtype=float)
@@ -52,7 +65,7 @@ def local_boxes(geometry_model) -> np.ndarray:
         except (AttributeError, RuntimeError, TypeError):
             continue
         if np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(hi >= lo):
-            out[k] = lo + signs * (hi - lo)
+            out[k] = 0.5 * (lo + hi) + 0.5 * np.sign(_DIRECTIONS) * (hi - lo)
     return out
 
 
@@ -126,13 +139,14 @@ class RobotVisual:
         self.visuals_path = f"{self.path}/visuals"
         self.node_paths = [f"{self.visuals_path}/{n}" for n in self.geometry_names]
         self._nodes = [vis[p] for p in self.node_paths]
-        self._boxes = local_boxes(visual_model)
+        self._outline = local_outline(visual_model)
 
     def bounding_points(self, joint_placements) -> np.ndarray:
-        """World corners (..., ngeom · 8, 3) of every visual geometry's bounding box, from
-        joint placements (..., njoints, 4, 4): what framing a camera on the robot needs."""
+        """World points (..., ngeom · 26, 3) outlining every visual geometry
+        (:func:`local_outline`), from joint placements (..., njoints, 4, 4): what framing a
+        camera on the robot needs."""
         oMg = self.geometry_placements(joint_placements, scaled=False)   # (..., ngeom, 4, 4)
-        P = np.einsum("...gij,gkj->...gki", oMg[..., :3, :3], self._boxes) \
+        P = np.einsum("...gij,gkj->...gki", oMg[..., :3, :3], self._outline) \
             + oMg[..., None, :3, 3]
         return P.reshape(*P.shape[:-3], -1, 3)
 

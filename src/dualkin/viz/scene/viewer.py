@@ -222,21 +222,22 @@ class Viewer:
         self.camera = cam
 
     def frame(self, points, *, aspect: float = 4 / 3, grid: bool = True, **kwargs):
-        """Aim the camera at ``points`` (..., 3) (e.g. :meth:`RobotVisual.bounding_points`
-        over a whole animation) with :func:`~dualkin.viz.scene.camera.frame_points`
+        """Aim the camera at ``points`` (N, 3), or (K, N, 3) for K moments of an animation
+        (e.g. :meth:`RobotVisual.bounding_points` of every key frame), with :func:`~dualkin.viz.scene.camera.frame_points`
         (``aspect`` = width / height of the picture; ``kwargs``: its ``azimuth``,
         ``elevation``, ``fill``) and, with ``grid``, lay a ground grid under them sized so
         that its far edge stays in the picture (meshcat's own grid is hidden then).
         Returns the :class:`~dualkin.viz.scene.camera.Camera`."""
         from .camera import frame_points, grid_half_size
 
+        cam = frame_points(points, aspect=aspect, **kwargs)
         P = np.asarray(points, dtype=float).reshape(-1, 3)
-        cam = frame_points(P, aspect=aspect, **kwargs)
         self.set_camera(cam.position, target=cam.target)
         if grid:
-            foot = np.max(np.linalg.norm(P[:, :2] - cam.target[:2], axis=1))
-            half = grid_half_size(cam, cam.target, aspect, largest=max(3.0 * foot, 1.0))
-            self.draw_ground_grid(cam.target[:2], max(half, 1.2 * foot, 0.1))
+            centre = 0.5 * (P[:, :2].min(axis=0) + P[:, :2].max(axis=0))   # the footprint's
+            foot = float(np.max(np.linalg.norm(P[:, :2] - centre, axis=1)))
+            half = grid_half_size(cam, centre, aspect, largest=max(3.0 * foot, 1.0))
+            self.draw_ground_grid(centre, max(half, 1.2 * foot, 0.1))
         return cam
 
     def draw_ground_grid(self, center, half_size: float, spacing: float | None = None,
