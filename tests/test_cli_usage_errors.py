@@ -13,7 +13,6 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
-import sys
 import uuid
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -107,7 +106,7 @@ SWEEP = [
     ("view", ["--html", A_DIR], "--html"),
     # an unknown option, in every subcommand
     *[(name, ["--no-such-option"], None) for name in ("fk", "validate", "bench", "view",
-                                                      "compile")],
+                                                      "compile", "robots")],
 ]
 
 
@@ -211,11 +210,21 @@ def test_unknown_robot_says_how_to_list_the_names(sweep, case):
 
 
 def test_the_listing_command_of_the_message_works():
-    out = subprocess.run(["sh", "-c", commands.LIST_ROBOTS.replace("python", sys.executable, 1)],
+    from dualkin.robots import available
+
+    assert commands.LIST_ROBOTS.split()[0] == "dualkin"
+    out = subprocess.run(dualkin_command() + commands.LIST_ROBOTS.split()[1:],
                          capture_output=True, text=True, timeout=60, env=env_with_src())
     assert out.returncode == 0, out.stderr
     names = out.stdout.split()
-    assert "panda" in names and "all_joints" in names and len(names) > 10
+    assert names == available() and "panda" in names and "all_joints" in names
+
+
+def test_robots_status_table_says_what_loads(capsys):
+    assert cli.main(["robots", "--status"]) == 0
+    out = capsys.readouterr().out
+    rows = {line.split("|")[1].strip(): line for line in out.splitlines()[2:]}
+    assert "| ok |" in rows["panda"] and "FAIL" in rows["cassie"]      # cassie is SDF
 
 
 def test_close_matches_are_listed(capsys):
@@ -318,3 +327,18 @@ def test_sigterm_ends_the_live_viewer_with_143():
             proc.kill()
             proc.communicate()
         kill_all(marked_processes(marker))
+
+
+def test_a_closed_pipe_ends_quietly():
+    """`dualkin robots | head -1`: the reader went away; no BrokenPipeError traceback, and
+    the shell's code for SIGPIPE (141). The pipe's read end is closed before the command
+    starts, so its first write fails."""
+    r, w = os.pipe()
+    os.close(r)
+    try:
+        out = subprocess.run(dualkin_command() + ["robots"], stdout=w, stderr=subprocess.PIPE,
+                             env=env_with_src(), timeout=60, text=True)
+    finally:
+        os.close(w)
+    assert out.returncode == 141, out.stderr
+    assert "Traceback" not in out.stderr and "BrokenPipe" not in out.stderr, out.stderr

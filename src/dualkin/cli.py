@@ -5,7 +5,8 @@ they are found automatically, see that package's docstring for how to add one.
 
 Exit codes: 0 success, 1 a check failed (e.g. ``validate`` found an error above
 tolerance), 2 bad usage or input (unknown robot, frame, malformed ``--q``, a count out of
-range, an output file that cannot be written), 130 interrupted (Ctrl-C, SIGINT).
+range, an output file that cannot be written), 130 interrupted (Ctrl-C, SIGINT), 141
+the output's reader went away (a closed pipe: ``dualkin robots | head``).
 A usage error is one line on stderr, ``dualkin <cmd>: error: argument <arg>: …``, and no
 traceback; it is detected before any work starts whenever it can be (output paths and
 counts when the command line is parsed, robot names before a robot is loaded).
@@ -14,6 +15,7 @@ counts when the command line is parsed, robot names before a robot is loaded).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from . import __version__
@@ -99,6 +101,10 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr, flush=True)
         return 130
+    except BrokenPipeError:  # the reader went away (`dualkin robots | head`): stop quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # (so the interpreter's final flush is silent)
+        return 141  # 128 + SIGPIPE, as a shell reports it
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -148,7 +148,7 @@ def check_robot_name(name: str, argument: str = "robot") -> None:
 
 
 #: a shell command that prints every robot name dualkin.robots.load accepts
-LIST_ROBOTS = "python -c 'import dualkin.robots as r; print(*r.available())'"
+LIST_ROBOTS = "dualkin robots"
 
 
 def load_robot(name: str, argument: str = "robot", **kwargs):
