@@ -129,30 +129,34 @@ def segment_frame(p0, p1) -> tuple[np.ndarray, np.ndarray]:
 
 
 def line_foot(point, direction) -> np.ndarray:
-    """Foot of the perpendicular from the world origin on the line (point, direction)."""
-    u = unit(direction)
-    p = np.asarray(point, dtype=float)
-    return p - np.sum(p * u, axis=-1, keepdims=True) * u
+    """Foot of the perpendicular from the world origin on the line (point, direction):
+    the foot point of its Plücker line (:meth:`dualkin.algebra.DualVector.foot_point`)."""
+    from ...algebra import DualVector
+
+    return DualVector.line_through(point, unit(direction)).foot_point()
 
 
 def plucker_from_line(point, direction) -> tuple[np.ndarray, np.ndarray]:
-    """Plücker coordinates ``(u, m)`` of a line: unit direction u and moment m = p × u."""
-    u = unit(direction)
-    return u, np.cross(np.asarray(point, dtype=float), u)
+    """Plücker coordinates ``(u, m)`` of a line: unit direction u and moment m = p × u
+    (:meth:`dualkin.algebra.DualVector.line_through`)."""
+    from ...algebra import DualVector
+
+    line = DualVector.line_through(point, unit(direction))
+    return np.asarray(line.real), np.asarray(line.dual)
 
 
 def line_from_plucker(direction, moment) -> tuple[np.ndarray, np.ndarray]:
-    """``(foot point, unit direction)`` of the Plücker line (d, m), m = p × d.
+    """``(foot point, unit direction)`` of the Plücker line (d, m), m = p × d, from the
+    dual vector d + εm (:meth:`~dualkin.algebra.DualVector.foot_point`,
+    :meth:`~dualkin.algebra.DualVector.direction`); m is assumed ⊥ d (a line), a component
+    of m along d is ignored."""
+    from ...algebra import DualVector
 
-    The foot (closest point to the origin) is d × m / |d|²; m is assumed ⊥ d (a line);
-    a component of m along d is ignored.
-    """
     d = np.asarray(direction, dtype=float)
-    m = np.asarray(moment, dtype=float)
-    dd = np.sum(d * d, axis=-1, keepdims=True)
-    if np.any(dd < EPS**2):
+    if np.any(np.sum(d * d, axis=-1) < EPS**2):
         raise ValueError("Plücker direction must be non-zero")
-    return np.cross(d, m) / dd, d / np.sqrt(dd)
+    line = DualVector(d, np.asarray(moment, dtype=float))
+    return line.foot_point(), line.direction()
 
 
 def screw_from_twist(omega, v):
