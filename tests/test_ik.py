@@ -10,6 +10,7 @@ import pytest
 from helpers import richardson_derivative, scale_relative_error
 from tolerances import (
     IK_ERROR_AGREEMENT,
+    IK_FLIP_ROTATION,
     IK_INTEGRATE,
     IK_JACOBIAN_FD,
     IK_POSE,
@@ -81,17 +82,14 @@ def test_integrate_matches_pin_integrate_on_every_joint_kind(rng):
     assert worst <= IK_INTEGRATE
 
 
-def test_restart_seeds_are_within_limits_and_leave_the_bound_a_failure_ended_at():
+def test_restart_seeds_are_within_limits():
     robot, dm, _ = setup("talos_arm")
     cs = ConfigurationSpace(dm)
     failed = dualkin.robots.random_configurations(robot.model, 500, rng=3)
-    failed[:, 2] = cs.upper_q[2]  # every failed attempt ended at the upper bound of joint 3
     new = cs.restart(failed, np.random.default_rng(4))
-    assert within_limits(robot.model, new).all()
-    mid = 0.5 * (cs.lower_q[2] + cs.upper_q[2])
-    assert np.all(new[:, 2] <= mid)
-    others = new[:, [0, 1, 3]]  # the other coordinates are drawn on their whole range
-    assert np.any(others > 0.5 * (cs.lower_q[[0, 1, 3]] + cs.upper_q[[0, 1, 3]]), axis=0).all()
+    assert within_limits(robot.model, new).all() and not np.array_equal(new, failed)
+    span = cs.upper_q - cs.lower_q  # they cover the ranges, not a part of them
+    assert np.all(new.max(axis=0) - new.min(axis=0) >= 0.9 * span)
 
 
 def test_bounce_moves_only_the_coordinates_at_their_limits():
@@ -108,30 +106,35 @@ def test_bounce_moves_only_the_coordinates_at_their_limits():
     assert moved.sum() == 2 and within_limits(robot.model, out).all()
 
 
-def test_wrist_flips_keep_the_orientation_by_pinocchio():
-    from dualkin.ik.flips import apply_flip, flipped, wrist_flips
+def test_flips_keep_the_orientation_by_pinocchio():
+    from dualkin.ik.flips import apply_move, flipped, orientation_moves
 
     robot, dm, frame = setup("ur5")
     model = robot.model
-    f = dm.frame_id(frame)
-    flips = wrist_flips(dm, f, dualkin.robots.random_configurations(model, 8, rng=1))
-    assert flips == [(3, 4, 5)]  # ur5's wrist; the shoulder and elbow triples are no flips
+    moves = orientation_moves(dm, dm.frame_id(frame),
+                              dualkin.robots.random_configurations(model, 8, rng=1))
+    # the wrist flip (q₄ + π, −q₅, q₆ + π) and the shoulder flip (q₁ + π, −q₂, −q₃, −q₄,
+    # q₅ + π) are among them (op codes: 1 −q, 2 q + π)
+    ops = [m[1] for m in moves]
+    assert (0, 0, 0, 2, 1, 2) in ops and (2, 1, 1, 1, 2, 0) in ops
     q = dualkin.robots.random_configurations(model, 10, rng=2)
-    qf = apply_flip(q, flips[0])
     data, fid = model.createData(), model.getFrameId(frame)
-    for i in range(10):
-        pin.framesForwardKinematics(model, data, q[i])
-        M = data.oMf[fid].copy()
-        pin.framesForwardKinematics(model, data, qf[i])
-        assert np.abs(data.oMf[fid].rotation - M.rotation).max() <= IK_INTEGRATE
-        assert np.linalg.norm(data.oMf[fid].translation - M.translation) > 1e-3  # moves
-    talos, dm_t, frame_t = setup("talos_arm")
-    tq = dualkin.robots.random_configurations(talos.model, 50, rng=3)
-    ft = wrist_flips(dm_t, dm_t.frame_id(frame_t), tq)
-    assert ft  # talos_arm has wrist flips too, but its tight limits allow few of them
-    out, done = flipped(ConfigurationSpace(dm_t), tq, ft, np.zeros(50, dtype=np.int64))
-    assert within_limits(talos.model, out).all()  # a flip is taken only within the limits
-    assert np.array_equal(out[~done], tq[~done])
+    for move in moves:  # every move keeps the rotation, by Pinocchio
+        qf = apply_move(q, move)
+        for i in range(10):
+            pin.framesForwardKinematics(model, data, q[i])
+            R0 = data.oMf[fid].rotation.copy()
+            pin.framesForwardKinematics(model, data, qf[i])
+            assert np.abs(data.oMf[fid].rotation - R0).max() <= IK_FLIP_ROTATION
+    # and a pattern that is not a flip is not listed: −q₁ alone turns the tool
+    assert (1, 0, 0, 0, 0, 0) not in ops
+    panda, dm_p, frame_p = setup("panda")
+    pq = dualkin.robots.random_configurations(panda.model, 50, rng=3)
+    mp = orientation_moves(dm_p, dm_p.frame_id(frame_p), pq)
+    assert len(mp) >= 5  # panda's wrist, elbow and shoulder triples at least
+    out, done = flipped(ConfigurationSpace(dm_p), pq, mp, np.zeros(50, dtype=np.int64))
+    assert within_limits(panda.model, out).all()  # a flip is taken only within the limits
+    assert np.array_equal(out[~done], pq[~done]) and done.any() and not done.all()
 
 
 def test_step_kernel_matches_the_numpy_step(rng):

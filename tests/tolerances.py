@@ -132,3 +132,6 @@ IK_TEST_SUCCESS = 0.9
 #: the compiled step (Cholesky) against the numpy one (LU) for λ ≥ 1e-4 (condition ≤ 1e5;
 #: measured 1.7e-11, scale-relative)
 IK_STEP_KERNEL = 1e-10
+#: a flip keeps the frame's rotation to this (the detection threshold of dualkin.ik.flips):
+#: ur5's URDF writes its right angles as 1.570796325, so its flips hold to ≈ 2e-11 only
+IK_FLIP_ROTATION = 1e-9

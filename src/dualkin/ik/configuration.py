@@ -198,18 +198,11 @@ class ConfigurationSpace:
         return np.where(fin & (hi - q <= tiny), hi - fraction * (hi - lo), q)
 
     def restart(self, failed: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """New random seeds ``(N, nq)`` within the limits after the attempts that ended at
-        ``failed`` ``(N, nq)``: uniform as :meth:`random`, except that a coordinate the failed
-        attempt left at one of its bounds is drawn in the half of its range away from that
-        bound (the mirror image lower + upper − x of a draw x in the near half)."""
+        """New random seeds ``(N, nq)`` within the limits for the targets whose attempts ended
+        at ``failed`` ``(N, nq)``: uniform as :meth:`random`; a fixed base keeps the failed
+        attempt's placement. (Drawing the coordinates a failed attempt left at a bound in
+        the far half of their range was tried: no change in the success rates.)"""
         new = self.random(failed.shape[0], rng)
-        fin = np.isfinite(self.lower_q) & np.isfinite(self.upper_q)
-        lo, hi = np.where(fin, self.lower_q, 0.0), np.where(fin, self.upper_q, 0.0)
-        tiny = 1e-9 * (hi - lo)
-        mid = 0.5 * (lo + hi)
-        mirror = lo + hi - new
-        new = np.where(fin & (failed - lo <= tiny) & (new < mid), mirror, new)
-        new = np.where(fin & (hi - failed <= tiny) & (new > mid), mirror, new)
         if self.fixed_q.size:  # a fixed base keeps its placement
             new[:, self.fixed_q] = failed[:, self.fixed_q]
         return new

@@ -20,7 +20,7 @@ from ..cayley.polynomials import check_order
 from ..quaternion import real as rq
 from . import residual as res_
 from .configuration import ConfigurationSpace
-from .flips import flipped, wrist_flips
+from .flips import flipped, orientation_moves
 from .result import IKResult
 from .step import bounded_step
 from .targets import as_frame_targets, as_targets
@@ -354,9 +354,9 @@ def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
     st = _State(prob, q, dm.nv)
     st.start(prob, np.arange(N), q.copy())
     sample = cs.random(8, np.random.default_rng(0))
-    flips = wrist_flips(dm, frames[0], sample)
+    flips = orientation_moves(dm, frames[0], sample)
     for f in frames[1:]:  # a flip must keep the rotation of every frame
-        flips = [t for t in flips if t in wrist_flips(dm, f, sample)]
+        flips = [t for t in flips if t in orientation_moves(dm, f, sample)]
     _run(prob, cs, st, float(tol), max_iterations, restarts, rng, flips)
     best_q = st.best_q
     dr, ds, e, err, _, _ = prob.evaluate(best_q, np.arange(N), jacobian=False)
