@@ -6,7 +6,7 @@ joint_limits=True, mode="pose", weights=None, seed=0, backend="auto") -> IKResul
 Modules, one job each: :mod:`~dualkin.ik.targets` (what a target may be),
 :mod:`~dualkin.ik.configuration` (q ⊕ dq, limits, seeds), :mod:`~dualkin.ik.residual`
 (Cayley-n pose error and its Jacobian dcay_n⁻ᵀ·J), :mod:`~dualkin.ik.step` (the
-bound-constrained damped least-squares step), :mod:`~dualkin.ik.flips` (wrist flips that
+bound-constrained damped least-squares step), :mod:`~dualkin.ik.flips` (flips that
 keep the frame's orientation), :mod:`~dualkin.ik.solver` (the batched loop
 with restarts), :mod:`~dualkin.ik.result` (``IKResult``). Above the bridge: it imports
 ``dualkin.bridge``, ``dualkin.cayley``, ``dualkin.kinematics`` and ``dualkin.robots``

@@ -26,8 +26,9 @@ class IKResult:
         bounces: ``(N,)`` int, how often an attempt of this target stalled with coordinates
             at their limits and moved them off (deterministic, inside the attempt's
             iterations; docs/ik.md §4).
-        flips: ``(N,)`` int, how often a stalled attempt of this target moved on by a wrist
-            flip (:mod:`dualkin.ik.flips`, also inside the attempt's iterations).
+        flips: ``(N,)`` int, how often a stalled attempt of this target moved on by a flip
+            (wrist, elbow or shoulder; :mod:`dualkin.ik.flips`), also inside the attempt's
+            iterations.
         error: ``(N,)`` the error of q by the dual forward kinematics: for ``mode="pose"``
             max(position error in m, rotation angle in rad), for ``"position"`` the
             position error, for ``"orientation"`` the angle.

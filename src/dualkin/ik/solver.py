@@ -5,10 +5,10 @@ kinematics (with the frame's LOCAL Jacobian) of the targets still running, one b
 Cayley-n conversion, and one batched m × m solve (:mod:`dualkin.ik.step`). A target leaves
 the active set when it converges or has used its attempts. An attempt that stalls with
 steps left moves on, alternately by a bounce off the joint limits it sits at
-(:meth:`ConfigurationSpace.bounce`) and by a wrist flip that stays within the limits
-(:mod:`dualkin.ik.flips`); one that cannot, finds no descent step or runs out of
-iterations ends, and the target restarts at once from a new random seed, in the same batch
-as the others (docs/ik.md §4).
+(:meth:`ConfigurationSpace.bounce`) and by a flip that stays within the limits (wrist,
+elbow, shoulder: a discrete move that keeps the frame's rotation, :mod:`dualkin.ik.flips`).
+One that cannot, finds no descent step or runs out of iterations ends, and the target
+restarts at once from a new random seed, in the same batch as the others (docs/ik.md §4).
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ STALL_WINDOW = 12
 STALL_RATIO = 0.5
 STALL_ERROR = 1e-5
 #: an attempt that stalls with at least BOUNCE_ROOM steps left goes on from a bounce (the
-#: coordinates at their limits move BOUNCE_FRACTION of their range away) or a wrist flip
+#: coordinates at their limits move BOUNCE_FRACTION of their range away) or a flip
 BOUNCE_FRACTION = 0.75
 BOUNCE_ROOM = 12
 
@@ -253,7 +253,7 @@ def _run(prob: _Problem, cs: ConfigurationSpace, st: _State, tol: float, max_ite
         ended |= ~done & stalled
         st.window[act[check]] = st.cost[act[check]]
         # a stall with steps left moves on instead of ending: alternately a bounce off the
-        # limits it sits at (cs.bounce) and a wrist flip that stays within the limits
+        # limits it sits at (cs.bounce) and a flip (dualkin.ik.flips) that stays within the limits
         move = ended & stalled & (st.step[act] <= max_iterations - BOUNCE_ROOM)
         if move.any():
             cand = act[move]
