@@ -185,6 +185,26 @@ def test_residual_jacobian_equals_finite_differences(name, mode, rng):
         assert scale_relative_error(np.einsum("kij,kj->ki", J, delta), fd) <= IK_JACOBIAN_FD
 
 
+def test_other_half_turn_reads_the_same_pose(rng):
+    """At θ = π exactly both axis senses are the pose: cay_{n/2} of either reading gives ±D."""
+    from dualkin.cayley.fast import cayley_arrays
+
+    k = 50
+    u = rng.normal(size=(k, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    D = DualQuaternion.from_rotation_translation(
+        np.concatenate([np.zeros((k, 1)), u], axis=1), rng.normal(size=(k, 3)))
+    for n in (2, 3, 5):
+        e = ikres.residual(D.real, D.dual, n)
+        e2 = ikres.other_half_turn(e)
+        assert np.abs(e2[:, 3:] + e[:, 3:]).max() == 0.0  # the opposite axis
+        for v in (e, e2):
+            r, s = cayley_arrays(v[:, 3:], v[:, :3], n)
+            sign = np.sign(np.sum(r * D.real, axis=1))[:, None]
+            assert np.abs(r * sign - D.real).max() <= IK_INTEGRATE
+            assert np.abs(s * sign - D.dual).max() <= IK_INTEGRATE
+
+
 # --- convergence --------------------------------------------------------------------------------
 @pytest.mark.parametrize("name", list(ROBOTS))
 def test_solves_random_targets_judged_by_pinocchio(name):

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _compiled
 from ..cayley import fast as _cayley_fast
 from ..cayley.fast import cayley_inverse_arrays
 from ..kinematics import fast as _tangent_fast
@@ -65,7 +66,7 @@ def residual(dr, ds, n: int) -> np.ndarray:
     Small batches are padded with identities up to the compiled conversion's minimum batch
     (the numpy reference it falls back to costs ≈ 0.4 ms a call, the kernel µs)."""
     N = dr.shape[0]
-    k = _cayley_fast.MIN_BATCH
+    k = _cayley_fast.MIN_BATCH if _compiled.numba_available() else 0
     if N < k:
         dr = _pad(dr, k, 0.0)
         dr[N:, 0] = 1.0
@@ -136,7 +137,7 @@ def residual_jacobian(e: np.ndarray, J_local: np.ndarray, n: int, mode: str,
     if mode == "orientation":
         xd = np.zeros_like(xd)
     N, nv = xr.shape[:2]
-    k = -(-_tangent_fast.MIN_BATCH // max(nv, 1))  # rows for the compiled path (as residual)
+    k = -(-_tangent_fast.MIN_BATCH // max(nv, 1)) if _compiled.numba_available() else 0
     er, ed = e[:, None, 3:], e[:, None, :3]
     if N < k:
         er, ed, xr, xd = (_pad(a, k, 0.0) for a in (er, ed, xr, xd))
