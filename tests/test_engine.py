@@ -496,6 +496,10 @@ def test_compile_command(capsys):
     assert main(["compile"]) == 0
     out = capsys.readouterr().out
     assert "forward kinematics" in out and "Jacobians" in out and "total" in out
+    assert "inverse kinematics step" in out
+    from dualkin.ik._kernels import bounded_steps
+
+    assert bounded_steps.signatures            # the IK step kernel is built (or loaded)
 
 
 def test_run_blocks_covers_every_block_once_and_reraises():

@@ -10,8 +10,8 @@ ORDER = 90
 def add_arguments(parser) -> None:
     parser.description = (
         "Compile (or load from numba's cache) every batched kernel: forward kinematics,"
-        " frames, twists, Jacobians, Cayley-n coordinates and tangent operators. The first"
-        " call of a kernel in a fresh environment compiles it; running this once (in an"
+        " frames, twists, Jacobians, Cayley-n coordinates, tangent operators and the inverse"
+        " kinematics step. The first call of a kernel in a fresh environment compiles it; running this once (in an"
         " image build, in CI) makes every later process start fast. The cache lives in"
         " __pycache__ next to the sources, or in NUMBA_CACHE_DIR."
     )
@@ -20,9 +20,11 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     from ..bridge.warmup import warm_up
     from ..cli import UsageError
+    from ..ik.warmup import warm_up as warm_up_ik
 
     try:
         seconds = warm_up()
+        seconds.update(warm_up_ik())
     except ImportError as exc:
         raise UsageError(str(exc)) from None
     width = max(len(k) for k in seconds)
