@@ -16,7 +16,7 @@ def warm_up() -> dict:
 
     model = all_joints_model()
     dm = DualModel(model)
-    q = random_configurations(model, 8, rng=0)
+    q = random_configurations(model, 8, rng=12345)  # (not the seeds: those use seed=0)
     targets = dm.forward_kinematics(q).frame_placement(dm.nframes - 1)
     t = time.perf_counter()
     solve(dm, dm.nframes - 1, targets, max_iterations=2, restarts=0, backend="numba")
