@@ -35,56 +35,10 @@ import pinocchio as pin
 
 import dualkin.robots
 from dualkin.bridge import DualModel
+from dualkin.bridge.ik_reference import judge, recipe
 from dualkin.ik import solve
 
 ROBOTS = {"panda": None, "ur5": "tool0", "talos_arm": None}
-
-
-def recipe(model, frame_id, targets, q0, *, restarts, max_iterations=100, tol=1e-10, seed=0):
-    """Pinocchio's CLIK recipe looped over targets (module docstring); returns (q, attempts)."""
-    data = model.createData()
-    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
-    rng = np.random.default_rng(seed)
-    out = np.array(q0, dtype=np.float64)
-    attempts = np.zeros(len(targets), dtype=np.int64)
-    eye = np.eye(6)
-    for i, T in enumerate(targets):
-        q = out[i].copy()
-        for attempt in range(restarts + 1):
-            if attempt:
-                q = dualkin.robots.random_configurations(model, 1, rng=rng)[0]
-            attempts[i] += 1
-            done = False
-            for _ in range(max_iterations):
-                pin.framesForwardKinematics(model, data, q)
-                dM = T.actInv(data.oMf[frame_id])
-                err = pin.log6(dM).vector
-                e2 = float(err @ err)
-                if e2 < tol * tol:
-                    done = True
-                    break
-                J = pin.Jlog6(dM) @ pin.computeFrameJacobian(model, data, q, frame_id, pin.LOCAL)
-                lam = max(1e-12, 1e-3 * min(1.0, e2))
-                dq = -J.T @ np.linalg.solve(J @ J.T + lam * eye, err)
-                q = np.clip(pin.integrate(model, q, dq), lo, hi)
-            if done:
-                break
-        out[i] = q
-    return out, attempts
-
-
-def judge(model, frame_id, targets, q, tol):
-    """(success (N,), pose error (N,)) by Pinocchio's FK and the limits (module docstring)."""
-    data = model.createData()
-    err = np.empty(len(targets))
-    for i, T in enumerate(targets):
-        pin.framesForwardKinematics(model, data, q[i])
-        M = data.oMf[frame_id]
-        err[i] = max(np.linalg.norm(M.translation - T.translation),
-                     np.linalg.norm(pin.log3(T.rotation.T @ M.rotation)))
-    lo, hi = np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)
-    inside = np.all((q >= lo) & (q <= hi), axis=1)
-    return (err <= tol) & inside, err
 
 
 def run_robot(name, frame, args, rows):

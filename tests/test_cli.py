@@ -216,3 +216,56 @@ def test_fk_shows_ill_conditioned_branches_in_its_table(capsys, monkeypatch):
     assert re.search(r"k = 2: .*\n\s+ill-conditioned: κ = 3\.0e\+09, cay\(v_2\) misses the pose"
                      r" by ≈ 7\.0e-07 m", out), out
     assert "well-conditioned branches" in out
+
+
+def test_ik_solves_a_target_judged_by_pinocchio(capsys, tmp_path):
+    """dualkin ik: one XYZQUAT target (the FK of a random configuration by Pinocchio), and a
+    file of N targets with --out; the returned q are judged by Pinocchio's FK."""
+    import pinocchio as pin
+
+    from dualkin.robots import load
+
+    model = load("ur5", geometry=False).model
+    data = model.createData()
+    fid = model.getFrameId("tool0")
+    rng = np.random.default_rng(4)
+    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+    Q = lo + rng.random((12, model.nq)) * (hi - lo)
+    poses = []
+    for q in Q:
+        pin.framesForwardKinematics(model, data, q)
+        poses.append(data.oMf[fid].copy())
+    target = [f"{x:.17g}" for x in pin.SE3ToXYZQUAT(poses[0])]
+    code, out, err = run(capsys, "ik", "ur5", "--frame", "tool0", "--target", *target,
+                         "--precision", "16")
+    assert code == 0, err
+    q = np.array([float(x) for x in re.search(r"q = \[(.*)\]", out).group(1).split(",")])
+    pin.framesForwardKinematics(model, data, q)
+    assert np.linalg.norm(data.oMf[fid].translation - poses[0].translation) < 1e-8
+    assert "solved in" in out and "pose error by Pinocchio's FK" in out
+
+    np.save(tmp_path / "poses.npy", np.array([M.homogeneous for M in poses]))
+    code, out, err = run(capsys, "ik", "ur5", "--frame", "tool0", "--targets",
+                         str(tmp_path / "poses.npy"), "--out", str(tmp_path / "q.npy"))
+    assert code == 0, err
+    assert "solved 12 of 12" in out
+    sol = np.load(tmp_path / "q.npy")
+    assert sol.shape == (12, model.nq) and np.all(sol >= lo) and np.all(sol <= hi)
+    for q, M in zip(sol, poses):
+        pin.framesForwardKinematics(model, data, q)
+        assert np.linalg.norm(pin.log6(M.actInv(data.oMf[fid])).vector) < 1e-8
+
+
+def test_ik_unreachable_target_exits_1(capsys):
+    code, out, err = run(capsys, "ik", "ur5", "--frame", "tool0", "--target", "5", "0", "0",
+                         "0", "0", "0", "1", "--restarts", "0", "--max-iterations", "20")
+    assert code == 1 and "NOT solved" in out
+
+
+def test_ik_bench_prints_both_solvers(capsys):
+    code, out, err = run(capsys, "ik", "ur5", "--bench", "--bench-targets", "20",
+                         "--max-iterations", "50")
+    assert code == 0, err
+    assert re.search(r"dualkin\.ik, restarts ≤ 5 +\d+\.\d\d%", out), out
+    assert re.search(r"Pinocchio recipe, restarts ≤ 39 +\d+\.\d\d%", out), out
+    assert "throughput ratio" in out

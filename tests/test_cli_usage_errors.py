@@ -104,9 +104,30 @@ SWEEP = [
     ("view", ["--html", f"{NO_DIR}/x.html"], "--html"),
     ("view", ["--png", f"{NO_DIR}/x.png"], "--png"),
     ("view", ["--html", A_DIR], "--html"),
+    # inverse kinematics
+    ("ik", ["no_such_robot", "--target", "0", "0", "0", "0", "0", "0", "1"], "robot"),
+    ("ik", ["ur5", "--frame", "nope", "--target", "0", "0", "0", "0", "0", "0", "1"], "--frame"),
+    ("ik", ["ur5", "--frame", "999", "--target", "0", "0", "0", "0", "0", "0", "1"], "--frame"),
+    ("ik", ["ur5", "--target", "1", "2", "3"], "--target"),
+    ("ik", ["ur5", "--target", "a", "0", "0", "0", "0", "0", "1"], "--target"),
+    ("ik", ["ur5", "--target", "0", "0", "0", "0", "0", "0", "2"], "--target"),
+    ("ik", ["ur5", "--target", "0", "0", "0", "0", "0", "nan", "1"], "--target"),
+    ("ik", ["ur5"], "--target"),
+    ("ik", ["ur5", "--targets", "/no/such/poses.npy"], "--targets"),
+    ("ik", ["ur5", "--q0", "1", "2", "--target", "0", "0", "0", "0", "0", "0", "1"], "--q0"),
+    ("ik", ["ur5", "--q0", "x", "--target", "0", "0", "0", "0", "0", "0", "1"], "--q0"),
+    ("ik", ["ur5", "--n", "1", "--target", "0", "0", "0", "0", "0", "0", "1"], "--n"),
+    ("ik", ["ur5", "--tol", "0", "--target", "0", "0", "0", "0", "0", "0", "1"], "--tol"),
+    ("ik", ["ur5", "--max-iterations", "0", "--bench"], "--max-iterations"),
+    ("ik", ["ur5", "--restarts", "-1", "--bench"], "--restarts"),
+    ("ik", ["ur5", "--seed", "-3", "--bench"], "--seed"),
+    ("ik", ["ur5", "--bench-targets", "0", "--bench"], "--bench-targets"),
+    ("ik", ["ur5", "--precision", "-1", "--bench"], "--precision"),
+    ("ik", ["ur5", "--out", f"{NO_DIR}/q.npy", "--bench"], "--out"),
+    ("ik", ["ur5", "--out", A_DIR, "--bench"], "--out"),
     # an unknown option, in every subcommand
     *[(name, ["--no-such-option"], None) for name in ("fk", "validate", "bench", "view",
-                                                      "compile", "robots")],
+                                                      "compile", "robots", "ik")],
 ]
 
 
