@@ -104,6 +104,13 @@ SWEEP = [
     ("view", ["--html", f"{NO_DIR}/x.html"], "--html"),
     ("view", ["--png", f"{NO_DIR}/x.png"], "--png"),
     ("view", ["--html", A_DIR], "--html"),
+    ("view", ["ur5", "--ik-target", "1", "2", "3", "--html", "{html}"], "--ik-target"),
+    ("view", ["ur5", "--ik-target", "x", "0", "0", "0", "0", "0", "1", "--html", "{html}"],
+     "--ik-target"),
+    ("view", ["ur5", "--ik-target", "0", "0", "0", "0", "0", "0", "3", "--html", "{html}"],
+     "--ik-target"),
+    ("view", ["ur5", "--ik-target", "0", "0", "0", "0", "0", "0", "1", "--animate", "--html",
+              "{html}"], "--ik-target"),
     # inverse kinematics
     ("ik", ["no_such_robot", "--target", "0", "0", "0", "0", "0", "0", "1"], "robot"),
     ("ik", ["ur5", "--frame", "nope", "--target", "0", "0", "0", "0", "0", "0", "1"], "--frame"),

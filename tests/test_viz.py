@@ -5,6 +5,7 @@ integration) against Pinocchio, the static-HTML reader, the meshcat server lifec
 from __future__ import annotations
 
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -1164,3 +1165,44 @@ def test_view_frames_the_whole_animation(panda_robot):
         assert np.all(depth > 0) and np.abs(xy).max() <= 0.9 + 1e-9
         assert np.abs(xy).max() > 0.85                       # and it is tight
         assert v.camera.target[2] > 0.1                      # aimed at the robot, not the floor
+
+
+def test_view_of_an_ik_solve(tmp_path):
+    """view(ik_target=T): the robot animated through the solve's iterates, ending at a q
+    whose frame Pinocchio places at T; the target triad and the iterates are overlays."""
+    from dualkin.robots import load
+
+    ur5 = load("ur5")
+    model = ur5.model
+    data = model.createData()
+    fid = model.getFrameId("tool0")
+    q_goal = pin.randomConfiguration(model)
+    pin.framesForwardKinematics(model, data, q_goal)
+    T = data.oMf[fid].homogeneous
+    q_seed = pin.randomConfiguration(model)
+    fake = FakeVisualizer()
+    with viz.view(ur5, q_seed, frame="tool0", ik_target=T, viewer=viz.Viewer(viewer=fake)) as v:
+        geo = v.dual_geometry
+        assert v.ik.success[0] and geo.animated and geo.n_frames >= 2
+        np.testing.assert_allclose(geo.q[0], np.clip(q_seed, model.lowerPositionLimit,
+                                                     model.upperPositionLimit))
+        pin.framesForwardKinematics(model, data, geo.q[-1])
+        assert np.linalg.norm(pin.log6(data.oMf[fid].actInv(pin.SE3(T))).vector) < 1e-8
+        np.testing.assert_allclose(fake.transforms[v.overlay_path("ik_target")], T,
+                                   atol=VIZ_EXACT)
+        assert "ik_iterates" in v.overlay_names
+    with pytest.raises(ValueError, match="ik_target"):
+        viz.view(ur5, ik_target=np.eye(3))
+
+
+def test_cli_view_of_an_ik_solve(capsys, tmp_path):
+    from dualkin import cli
+
+    html = tmp_path / "ik.html"
+    argv = ["view", "ur5", "--frame", "tool0", "--ik-target", "0.3", "0.2", "0.4", "1", "0",
+            "0", "0", "--html", str(html)]
+    assert cli.main(argv) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"inverse kinematics: solved in \d+ iterations", out), out
+    anim = static_html.scene_animation(static_html.read_scene_commands(html.read_text()))
+    assert anim and min(len(a.frames) for a in anim.values()) >= 2

@@ -27,6 +27,7 @@ examples:
   dualkin view ur5 --q random --png ur5.png --width 640 --height 480
   dualkin view panda --trajectory traj.npy --cayley 2 --open
   dualkin view talos --png talos.png --camera 3 -2 1.5 0 0 0.9
+  dualkin view panda --ik-target 0.4 0.2 0.5 1 0 0 0 --html ik.html
 """
 
 
@@ -72,6 +73,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--port", type=integer(1, 65535), default=None,
                    help="first HTTP port to try for the live viewer (default 7000; the next"
                    " free one is taken)")
+    p.add_argument("--ik-target", nargs="+", metavar="X",
+                   help="show an inverse-kinematics solve of --frame (default the end"
+                   " effector) for this target, x y z qx qy qz qw: the robot through the"
+                   " iterates from --q (default a random seed), the target frame, the"
+                   " end-effector iterates")
     p.add_argument("--camera", nargs="+", type=number(), metavar="X",
                    help="camera position x y z (looking at the framed robot's centre) or"
                    " position and target x y z tx ty tz, in metres, world frame (default: framed"
@@ -218,6 +224,25 @@ def run(args) -> int:
                          "--v")
     frame = None if args.frame is None else \
         frame_index(args.frame, [f.name for f in robot.model.frames], robot.name)
+    ik_target = None
+    if args.ik_target is not None:
+        import numpy as np
+
+        from . import numbers
+
+        if args.trajectory or args.animate:
+            raise UsageError("is an animation of its own: drop --animate/--trajectory",
+                             "--ik-target")
+        xyzquat = np.asarray(numbers(args.ik_target, 7, "--ik-target", "x y z qx qy qz qw",
+                                     robot.name))
+        norm = float(np.linalg.norm(xyzquat[3:]))
+        if abs(norm - 1.0) > 1e-6:
+            raise UsageError(f"the quaternion (qx, qy, qz, qw) must be unit, got norm"
+                             f" {norm:.6g}", "--ik-target")
+        from ..bridge import dual_quaternion_from_xyzquat
+
+        xyzquat[3:] /= norm
+        ik_target = dual_quaternion_from_xyzquat(xyzquat).matrix()
     camera = args.camera
     if camera is not None:
         if len(camera) not in (3, 6):
@@ -233,7 +258,8 @@ def run(args) -> int:
                   amplitude=args.amplitude, frame=frame, cayley=args.cayley,
                   substeps=args.substeps, ghost=not args.no_ghost, html=args.html,
                   png=args.png, width=args.width, height=args.height, live=serve,
-                  open=args.open, port=args.port, chromium=chromium, camera=camera)
+                  open=args.open, port=args.port, chromium=chromium, camera=camera,
+                  ik_target=ik_target)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     except (RenderError, ServerError, OSError) as exc:
@@ -245,6 +271,13 @@ def run(args) -> int:
         for line in scene.summary()[1:]:
             print(f"  {line}")
         print(f"  overlays: {_overlay_summary(vw)}")
+        if vw.ik is not None:
+            ik = vw.ik
+            print(f"  inverse kinematics: {'solved' if ik.success[0] else 'NOT solved'} in"
+                  f" {int(ik.iterations[0])} iterations ({int(ik.attempts[0])} attempt"
+                  f"{'s' if ik.attempts[0] != 1 else ''}), position error"
+                  f" {ik.position_error[0]:.1e} m, rotation error {ik.rotation_error[0]:.1e} rad;"
+                  f" {scene.n_frames} distinct iterates animated")
         cam = vw.camera
         print(f"  camera: at {_xyz(cam.position)} looking at {_xyz(cam.target)}"
               + (" (framed on the robot)" if camera is None else ""))

@@ -39,6 +39,7 @@ class IKResult:
             [linear; angular] order of Pinocchio's Jacobians).
         frame, n, mode, tol: the frame index (a tuple of K for several frames) and the
             options of the solve.
+        trace: ``(T + 1, N, nq)`` the iterates (``solve(..., trace=True)``), else None.
     """
 
     q: np.ndarray
@@ -55,6 +56,7 @@ class IKResult:
     n: int
     mode: str
     tol: float
+    trace: np.ndarray | None = None
 
     @property
     def success_rate(self) -> float:

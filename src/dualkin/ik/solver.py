@@ -202,10 +202,11 @@ class _State:
 
 
 def _run(prob: _Problem, cs: ConfigurationSpace, st: _State, tol: float, max_iterations: int,
-         restarts: int, rng, flips=()) -> None:
+         restarts: int, rng, flips=(), trace=None) -> None:
     """Iterate until every target converged or used its attempts. One loop for all attempts:
     a target whose attempt ends without success restarts at once from a new seed, in the
-    same batch as the targets still iterating."""
+    same batch as the targets still iterating. ``trace``: a list that receives a copy of
+    every target's current q ``(N, nq)`` after each iteration."""
     act = np.flatnonzero(st.err > tol)
     while act.size:
         lam = np.maximum(st.mu[act] * st.cost[act], LAMBDA_MIN)
@@ -274,13 +275,15 @@ def _run(prob: _Problem, cs: ConfigurationSpace, st: _State, tol: float, max_ite
         act = act[~done & (~ended | left)]
         if again.size:
             st.start(prob, again, cs.restart(st.q[again], rng))
+        if trace is not None:
+            trace.append(st.q.copy())
         act = act[st.err[act] > tol]  # (a new seed may already be a solution)
 
 
 def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
           max_iterations: int = 100, restarts: int = 5, joint_limits: bool = True,
           mode: str = "pose", weights=None, free_flyer: str = "free", seed=0,
-          backend: str = "auto") -> IKResult:
+          backend: str = "auto", trace: bool = False) -> IKResult:
     """Inverse kinematics of one frame (or several) for N targets at once, in Cayley-n
     coordinates.
 
@@ -316,6 +319,10 @@ def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
             keeps the placement of q0, or the neutral one when q0 is None, through every
             seed and step).
         seed: int or ``numpy.random.Generator`` for the random seeds.
+        trace: keep every iterate: ``IKResult.trace`` ``(T + 1, N, nq)``, the seeds then
+            every target's current q after each of the T iterations of the batch (a target
+            that has converged stays put; a restart shows as a jump). T·N·nq numbers: for
+            views and studies of a few targets.
         backend: ``"auto"``, ``"numba"`` or ``"numpy"``: the backend of the forward
             kinematics, the Jacobians and the step (:mod:`dualkin.ik.step`).
 
@@ -357,7 +364,8 @@ def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
     flips = orientation_moves(dm, frames[0], sample)
     for f in frames[1:]:  # a flip must keep the rotation of every frame
         flips = [t for t in flips if t in orientation_moves(dm, f, sample)]
-    _run(prob, cs, st, float(tol), max_iterations, restarts, rng, flips)
+    iterates = [st.q.copy()] if trace else None
+    _run(prob, cs, st, float(tol), max_iterations, restarts, rng, flips, iterates)
     best_q = st.best_q
     dr, ds, e, err, _, _ = prob.evaluate(best_q, np.arange(N), jacobian=False)
     pos, ang = res_.pose_errors(dr, ds)
@@ -367,4 +375,4 @@ def solve(dm, frame, targets, q0=None, *, n: int = 3, tol: float = 1e-10,
                     iterations=st.iterations, attempts=st.attempts, bounces=st.bounces,
                     flips=st.flips, error=err, position_error=pos, rotation_error=ang,
                     residual=e, frame=frames[0] if single else tuple(frames), n=n, mode=mode,
-                    tol=float(tol))
+                    tol=float(tol), trace=None if iterates is None else np.stack(iterates))
