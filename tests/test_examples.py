@@ -28,7 +28,7 @@ def run_example(name: str, *args, marker: str | None = None, timeout: float = 18
 def test_every_example_is_tested():
     scripts = {p.name for p in EXAMPLES.glob("*.py")}
     assert scripts == {"fk_crosscheck.py", "twist_propagation.py", "cayley_integration.py",
-                       "meshcat_scene.py"}
+                       "meshcat_scene.py", "inverse_kinematics.py"}
     # the notebook is executed by tests/test_notebook.py
     assert {p.name for p in EXAMPLES.glob("*.ipynb")} == {"notebook.ipynb"}
 
@@ -40,6 +40,7 @@ def test_every_example_is_tested():
      r"^twist_propagation: OK \(vs Pinocchio \S+ <= 1e-11, vs finite differences \S+ <= 1e-07\)$"),
     ("cayley_integration.py", ["--orders", "1", "3", "--steps", "200"],
      r"^cayley_integration: OK \(worst pose error \S+ <= 1e-06\)$"),
+    ("inverse_kinematics.py", ["ur5", "--n", "100"], r"^inverse_kinematics: OK$"),
 ])
 def test_example_runs(script, args, pattern):
     out = run_example(script, *args)
