@@ -111,6 +111,8 @@ class Viewer:
         #: the :class:`~dualkin.viz.app.dual_geometry.DualGeometry` drawn by
         #: :func:`dualkin.viz.view`
         self.dual_geometry = None
+        #: the :class:`~dualkin.ik.IKResult` of a view of a solve (``view(ik_target=...)``)
+        self.ik = None
         if sum(x is not None for x in (viewer, zmq_url)) + bool(offline) > 1:
             raise ValueError("give at most one of viewer=, zmq_url=, offline=True")
         if viewer is not None:
