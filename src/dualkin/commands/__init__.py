@@ -36,7 +36,8 @@ from types import ModuleType
 from .._validation import check_output_path
 
 __all__ = ["LIST_ROBOTS", "check_output_path", "check_robot_name", "discover", "frame_index",
-           "integer", "load_robot", "number", "numbers", "output_file"]
+           "integer", "load_robot", "number", "numbers", "output_file",
+           "placements_from_xyzquat"]
 
 
 def discover() -> list[ModuleType]:
@@ -213,3 +214,24 @@ def numbers(values, size: int, argument: str, size_name: str, robot: str,
     if not np.all(np.isfinite(arr)):
         raise UsageError(f"must be finite numbers, got {' '.join(values)!r}", argument)
     return arr
+
+
+def placements_from_xyzquat(xyzquat, argument: str):
+    """``(N, 4, 4)`` placements of ``(N, 7)`` rows x y z qx qy qz qw (Pinocchio's XYZQUAT),
+    or a :class:`~dualkin.cli.UsageError` naming ``argument`` for a non-finite row or a
+    quaternion whose norm is not 1 within 1e-6 (a unit one within that is normalised)."""
+    import numpy as np
+
+    from ..bridge import dual_quaternion_from_xyzquat
+    from ..cli import UsageError
+
+    rows = np.array(xyzquat, dtype=float).reshape(-1, 7)
+    if not np.all(np.isfinite(rows)):
+        raise UsageError("the target holds NaN or infinite numbers", argument)
+    norms = np.linalg.norm(rows[:, 3:], axis=1)
+    if np.any(np.abs(norms - 1.0) > 1e-6):
+        k = int(np.argmax(np.abs(norms - 1.0)))
+        raise UsageError(f"the quaternion (qx, qy, qz, qw) must be unit, target {k} has norm"
+                         f" {norms[k]:.6g}", argument)
+    rows[:, 3:] /= norms[:, None]
+    return dual_quaternion_from_xyzquat(rows).matrix()

@@ -69,9 +69,8 @@ def _targets(args, robot):
     """``(N, 4, 4)`` target matrices from --target or --targets (UsageError naming them)."""
     import numpy as np
 
-    from ..bridge import dual_quaternion_from_xyzquat
     from ..cli import UsageError
-    from . import numbers
+    from . import numbers, placements_from_xyzquat
 
     if args.target is not None and args.targets is not None:
         raise UsageError("give --target or --targets, not both", "--target")
@@ -94,16 +93,7 @@ def _targets(args, robot):
     else:
         raise UsageError("a target is needed: --target x y z qx qy qz qw, --targets FILE or"
                          " --bench", "--target")
-    if not np.all(np.isfinite(xyzquat)):
-        raise UsageError("the target holds NaN or infinite numbers", "--target")
-    norms = np.linalg.norm(xyzquat[:, 3:], axis=1)
-    if np.any(np.abs(norms - 1.0) > 1e-6):
-        k = int(np.argmax(np.abs(norms - 1.0)))
-        raise UsageError(f"the quaternion (qx, qy, qz, qw) must be unit, target {k} has norm"
-                         f" {norms[k]:.6g}", "--targets" if args.targets else "--target")
-    xyzquat = np.array(xyzquat, dtype=float)
-    xyzquat[:, 3:] /= norms[:, None]
-    return dual_quaternion_from_xyzquat(xyzquat).matrix()
+    return placements_from_xyzquat(xyzquat, "--targets" if args.targets else "--target")
 
 
 def _q0(args, robot):

@@ -226,23 +226,13 @@ def run(args) -> int:
         frame_index(args.frame, [f.name for f in robot.model.frames], robot.name)
     ik_target = None
     if args.ik_target is not None:
-        import numpy as np
-
-        from . import numbers
+        from . import numbers, placements_from_xyzquat
 
         if args.trajectory or args.animate:
             raise UsageError("is an animation of its own: drop --animate/--trajectory",
                              "--ik-target")
-        xyzquat = np.asarray(numbers(args.ik_target, 7, "--ik-target", "x y z qx qy qz qw",
-                                     robot.name))
-        norm = float(np.linalg.norm(xyzquat[3:]))
-        if abs(norm - 1.0) > 1e-6:
-            raise UsageError(f"the quaternion (qx, qy, qz, qw) must be unit, got norm"
-                             f" {norm:.6g}", "--ik-target")
-        from ..bridge import dual_quaternion_from_xyzquat
-
-        xyzquat[3:] /= norm
-        ik_target = dual_quaternion_from_xyzquat(xyzquat).matrix()
+        xyzquat = numbers(args.ik_target, 7, "--ik-target", "x y z qx qy qz qw", robot.name)
+        ik_target = placements_from_xyzquat(xyzquat, "--ik-target")[0]
     camera = args.camera
     if camera is not None:
         if len(camera) not in (3, 6):
